@@ -1,0 +1,16 @@
+//! FlowBot++ controller.
+//!
+//! This crate has no MuJoCo dependency. It reads the robot description (MJCF text) to build the
+//! kinematic chain and limits, and talks to a plant — the MuJoCo twin, or real hardware — through the
+//! small [`plant::Plant`] interface.
+
+pub mod error;
+pub mod kinematics;
+pub mod mjcf;
+pub mod plant;
+pub mod robot;
+
+pub use error::DescriptionError;
+pub use kinematics::{JointKind, KinematicChain};
+pub use plant::{CommandMode, JointCommand, JointState, Plant, PlantStatus};
+pub use robot::{JointLimits, RobotDescription};

@@ -1,0 +1,274 @@
+//! A cabinet with one revolute door (lower compartment) and one prismatic drawer (top).
+//!
+//! Local frame: origin on the floor below the centre of the carcass, +z up, the front faces −x
+//! (toward a robot standing at the world origin when the cabinet is placed on +x with zero yaw).
+//! Dimensions follow a kitchen base cabinet (850 mm high, 600 mm wide) with a 450 mm carcass depth.
+
+use serde::{Deserialize, Serialize};
+
+use crate::model::{JointType, ObjectModel, PartSpec, Pose};
+
+/// Parameters of the cabinet. All lengths [m], angles [rad], masses via density [kg/m³].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CabinetParams {
+    /// Instance name (prefix of every MJCF name).
+    pub name: String,
+    /// Carcass width along local y.
+    pub width_m: f64,
+    /// Carcass depth along local x.
+    pub depth_m: f64,
+    /// Carcass height.
+    pub height_m: f64,
+    /// Panel thickness (carcass, door, drawer).
+    pub panel_m: f64,
+    /// Height of the drawer front.
+    pub drawer_height_m: f64,
+    /// Drawer travel (prismatic range upper value).
+    pub drawer_travel_m: f64,
+    /// Door opening range upper value.
+    pub door_range_rad: f64,
+    /// Handle bar radius (must fit the gripper's 41.7 mm stroke).
+    pub handle_radius_m: f64,
+    /// Handle stand-off from the front panel (bar axis to panel surface).
+    pub handle_standoff_m: f64,
+    /// Density of the panels.
+    pub density_kg_m3: f64,
+    /// Door hinge damping [N·m·s/rad].
+    pub door_damping: f64,
+    /// Door hinge friction loss [N·m].
+    pub door_frictionloss: f64,
+    /// Drawer slide damping [N·s/m].
+    pub drawer_damping: f64,
+    /// Drawer slide friction loss [N].
+    pub drawer_frictionloss: f64,
+    /// Free-standing base (a free joint) instead of fixed to the world.
+    pub free_base: bool,
+    /// Base placement in the world.
+    pub pose: Pose,
+}
+
+impl Default for CabinetParams {
+    fn default() -> Self {
+        CabinetParams {
+            name: "cabinet".into(),
+            width_m: 0.6,
+            depth_m: 0.45,
+            height_m: 0.85,
+            panel_m: 0.018,
+            drawer_height_m: 0.17,
+            drawer_travel_m: 0.30,
+            door_range_rad: std::f64::consts::FRAC_PI_2,
+            handle_radius_m: 0.011,
+            handle_standoff_m: 0.035,
+            density_kg_m3: 600.0,
+            door_damping: 0.5,
+            door_frictionloss: 0.2,
+            drawer_damping: 2.0,
+            drawer_frictionloss: 1.0,
+            free_base: false,
+            pose: Pose { position_m: [1.0, 0.0, 0.0], yaw_rad: 0.0 },
+        }
+    }
+}
+
+/// A parameter value outside its valid domain.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("cabinet parameter '{field}' = {value}: {reason}")]
+pub struct ParamError {
+    /// Field name.
+    pub field: &'static str,
+    /// Offending value.
+    pub value: f64,
+    /// Why it is invalid.
+    pub reason: &'static str,
+}
+
+fn fmt3(v: [f64; 3]) -> String {
+    format!("{} {} {}", v[0], v[1], v[2])
+}
+
+impl CabinetParams {
+    /// Check every field's domain.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let positive = [
+            ("width_m", self.width_m),
+            ("depth_m", self.depth_m),
+            ("height_m", self.height_m),
+            ("panel_m", self.panel_m),
+            ("drawer_height_m", self.drawer_height_m),
+            ("drawer_travel_m", self.drawer_travel_m),
+            ("door_range_rad", self.door_range_rad),
+            ("handle_radius_m", self.handle_radius_m),
+            ("handle_standoff_m", self.handle_standoff_m),
+            ("density_kg_m3", self.density_kg_m3),
+        ];
+        for (field, value) in positive {
+            if !value.is_finite() || value <= 0.0 {
+                return Err(ParamError { field, value, reason: "must be a positive finite number" });
+            }
+        }
+        for (field, value) in [
+            ("door_damping", self.door_damping),
+            ("door_frictionloss", self.door_frictionloss),
+            ("drawer_damping", self.drawer_damping),
+            ("drawer_frictionloss", self.drawer_frictionloss),
+            ("pose.yaw_rad", self.pose.yaw_rad),
+        ] {
+            if !value.is_finite() || (field != "pose.yaw_rad" && value < 0.0) {
+                return Err(ParamError { field, value, reason: "must be finite and not negative" });
+            }
+        }
+        if let Some(v) = self.pose.position_m.iter().find(|v| !v.is_finite()) {
+            return Err(ParamError { field: "pose.position_m", value: *v, reason: "must be finite" });
+        }
+        if 2.0 * self.handle_radius_m >= 0.0416 {
+            return Err(ParamError { field: "handle_radius_m", value: self.handle_radius_m, reason: "handle is wider than the gripper's 41.7 mm stroke" });
+        }
+        if self.drawer_height_m + 4.0 * self.panel_m + 0.15 > self.height_m {
+            return Err(ParamError { field: "drawer_height_m", value: self.drawer_height_m, reason: "leaves less than 0.15 m for the door compartment" });
+        }
+        if self.drawer_travel_m > self.depth_m - 2.0 * self.panel_m {
+            return Err(ParamError { field: "drawer_travel_m", value: self.drawer_travel_m, reason: "longer than the drawer box" });
+        }
+        if self.door_range_rad > 2.0 {
+            return Err(ParamError { field: "door_range_rad", value: self.door_range_rad, reason: "the door would hit the carcass side (max 2 rad)" });
+        }
+        Ok(())
+    }
+
+    /// Generate the object.
+    pub fn build(&self) -> Result<ObjectModel, ParamError> {
+        self.validate()?;
+        let n = &self.name;
+        let (w, d, h, t) = (self.width_m, self.depth_m, self.height_m, self.panel_m);
+        let (hw, hd) = (w / 2.0, d / 2.0);
+        let front_x = -hd; // carcass front plane
+        let dh = self.drawer_height_m;
+        // Vertical layout: bottom panel, door compartment, divider, drawer compartment, top panel.
+        let divider_z = h - t - dh - 0.004 - t / 2.0; // centre of the divider panel
+        let door_bottom = 0.004;
+        let door_top = divider_z - t / 2.0 - 0.002;
+        let door_h = door_top - door_bottom;
+        let door_w = w - 0.004;
+        let r = self.handle_radius_m;
+        let so = self.handle_standoff_m;
+        let mut b = String::new();
+        let base_joint = if self.free_base { format!("<freejoint name=\"{n}/base_free\"/>") } else { String::new() };
+        b += &format!(
+            "<body name=\"{n}\" pos=\"{}\" quat=\"{}\" childclass=\"{n}/obj\">\n  {base_joint}\n",
+            self.pose.pos_attr(),
+            self.pose.quat_attr()
+        );
+        let panel = |name: &str, pos: [f64; 3], half: [f64; 3]| {
+            format!("  <geom name=\"{n}/{name}\" type=\"box\" pos=\"{}\" size=\"{}\"/>\n", fmt3(pos), fmt3(half))
+        };
+        b += &panel("back", [hd - t / 2.0, 0.0, h / 2.0], [t / 2.0, hw, h / 2.0]);
+        b += &panel("side_left", [0.0, -hw + t / 2.0, h / 2.0], [hd, t / 2.0, h / 2.0]);
+        b += &panel("side_right", [0.0, hw - t / 2.0, h / 2.0], [hd, t / 2.0, h / 2.0]);
+        b += &panel("top", [0.0, 0.0, h - t / 2.0], [hd, hw, t / 2.0]);
+        b += &panel("bottom", [0.0, 0.0, t / 2.0], [hd, hw - t, t / 2.0]);
+        b += &panel("divider", [0.0, 0.0, divider_z], [hd - t, hw - t, t / 2.0]);
+
+        // Door: hinge on the left front edge, axis +z, opens toward −x (out of the front).
+        let hinge = [front_x - t / 2.0, -hw, door_bottom];
+        b += &format!("  <body name=\"{n}/door\" pos=\"{}\">\n", fmt3(hinge));
+        b += &format!(
+            "    <joint name=\"{n}/door_hinge\" type=\"hinge\" axis=\"0 0 1\" range=\"0 {}\" damping=\"{}\" frictionloss=\"{}\"/>\n",
+            self.door_range_rad, self.door_damping, self.door_frictionloss
+        );
+        b += &format!(
+            "    <geom name=\"{n}/door_panel\" type=\"box\" pos=\"0 {} {}\" size=\"{} {} {}\" class=\"{n}/front\"/>\n",
+            door_w / 2.0, door_h / 2.0, t / 2.0, door_w / 2.0, door_h / 2.0
+        );
+        // Vertical bar handle near the free edge, at about two thirds of the door height.
+        let hy = door_w - 0.06;
+        let hz = (door_h * 0.6).min(door_h - 0.1);
+        let hx = -(t / 2.0 + so);
+        let half_len = 0.07;
+        b += &format!(
+            "    <geom name=\"{n}/door_handle\" type=\"capsule\" fromto=\"{hx} {hy} {} {hx} {hy} {}\" size=\"{r}\" class=\"{n}/handle\"/>\n",
+            hz - half_len, hz + half_len
+        );
+        for (i, dz) in [-half_len + 0.01, half_len - 0.01].iter().enumerate() {
+            b += &format!(
+                "    <geom name=\"{n}/door_handle_post{i}\" type=\"box\" pos=\"{} {hy} {}\" size=\"{} 0.006 0.006\" class=\"{n}/handle\"/>\n",
+                -(t / 2.0 + so / 2.0), hz + dz, so / 2.0
+            );
+        }
+        b += "  </body>\n";
+
+        // Drawer: slide along −x; joint anchored at the drawer box centroid (CAD convention).
+        let box_w = w - 2.0 * t - 0.01;
+        let box_d = d - t - 0.02;
+        let box_h = dh - 0.02;
+        let z0 = divider_z + t / 2.0 + 0.002; // drawer box bottom
+        let centre = [front_x + box_d / 2.0, 0.0, z0 + box_h / 2.0];
+        b += &format!("  <body name=\"{n}/drawer\" pos=\"{}\">\n", fmt3(centre));
+        b += &format!(
+            "    <joint name=\"{n}/drawer_slide\" type=\"slide\" axis=\"-1 0 0\" range=\"0 {}\" damping=\"{}\" frictionloss=\"{}\"/>\n",
+            self.drawer_travel_m, self.drawer_damping, self.drawer_frictionloss
+        );
+        let (bx, bz) = (box_d / 2.0, box_h / 2.0);
+        let inner = |name: &str, pos: [f64; 3], half: [f64; 3]| {
+            format!("    <geom name=\"{n}/{name}\" type=\"box\" pos=\"{}\" size=\"{}\"/>\n", fmt3(pos), fmt3(half))
+        };
+        b += &inner("drawer_bottom", [0.0, 0.0, -bz + t / 4.0], [bx, box_w / 2.0, t / 4.0]);
+        b += &inner("drawer_side_left", [0.0, -box_w / 2.0 + t / 4.0, 0.0], [bx, t / 4.0, bz]);
+        b += &inner("drawer_side_right", [0.0, box_w / 2.0 - t / 4.0, 0.0], [bx, t / 4.0, bz]);
+        b += &inner("drawer_back", [bx - t / 4.0, 0.0, 0.0], [t / 4.0, box_w / 2.0, bz]);
+        // Front panel flush with the door, covering the compartment opening.
+        let fz = (h - t - 0.002 + divider_z + t / 2.0 + 0.002) / 2.0 - centre[2];
+        let fh = (h - t - 0.002) - (divider_z + t / 2.0 + 0.002);
+        let fx = -bx - t / 2.0;
+        b += &format!(
+            "    <geom name=\"{n}/drawer_front\" type=\"box\" pos=\"{fx} 0 {fz}\" size=\"{} {} {}\" class=\"{n}/front\"/>\n",
+            t / 2.0, hw - 0.002, fh / 2.0
+        );
+        let hx = fx - t / 2.0 - so;
+        let half_len = 0.09;
+        b += &format!(
+            "    <geom name=\"{n}/drawer_handle\" type=\"capsule\" fromto=\"{hx} {} {fz} {hx} {} {fz}\" size=\"{r}\" class=\"{n}/handle\"/>\n",
+            -half_len, half_len
+        );
+        for (i, dy) in [-half_len + 0.01, half_len - 0.01].iter().enumerate() {
+            b += &format!(
+                "    <geom name=\"{n}/drawer_handle_post{i}\" type=\"box\" pos=\"{} {dy} {fz}\" size=\"{} 0.006 0.006\" class=\"{n}/handle\"/>\n",
+                fx - t / 2.0 - so / 2.0, so / 2.0
+            );
+        }
+        b += "  </body>\n</body>\n";
+
+        let default_xml = format!(
+            "<default class=\"{n}/obj\">\n  <geom contype=\"1\" conaffinity=\"3\" density=\"{}\" rgba=\"0.78 0.66 0.5 1\" friction=\"0.8 0.005 0.0001\"/>\n  <default class=\"{n}/front\"><geom rgba=\"0.86 0.8 0.7 1\"/></default>\n  <default class=\"{n}/handle\"><geom rgba=\"0.6 0.6 0.62 1\" density=\"2700\"/></default>\n</default>\n",
+            self.density_kg_m3
+        );
+        let contact_xml = format!("<exclude body1=\"{n}/door\" body2=\"{n}/drawer\"/>\n");
+        Ok(ObjectModel {
+            name: n.clone(),
+            root_body: n.clone(),
+            worldbody_xml: b,
+            asset_xml: String::new(),
+            contact_xml,
+            default_xml,
+            parts: vec![
+                PartSpec {
+                    name: "door".into(),
+                    body: format!("{n}/door"),
+                    joint: format!("{n}/door_hinge"),
+                    joint_type: JointType::Revolute,
+                    closed: 0.0,
+                    open: self.door_range_rad,
+                },
+                PartSpec {
+                    name: "drawer".into(),
+                    body: format!("{n}/drawer"),
+                    joint: format!("{n}/drawer_slide"),
+                    joint_type: JointType::Prismatic,
+                    closed: 0.0,
+                    open: self.drawer_travel_m,
+                },
+            ],
+        })
+    }
+}

@@ -1,0 +1,93 @@
+//! `flowbot bench`: timing figures, printed (never asserted).
+
+use std::time::Instant;
+
+use anyhow::Result;
+use clap::Args;
+use flowbot_controller::JointCommand;
+use flowbot_twin::Twin;
+use flowbot_twin::camera::CameraRays;
+use flowbot_twin::labels::compute_labels;
+
+use crate::SceneArgs;
+
+/// Measure physics step time, observation time (ray-cast render + back-projection + sampling) for
+/// the configured camera, and label time.
+#[derive(Debug, Args)]
+pub struct BenchCmd {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Physics steps to time.
+    #[arg(long, default_value_t = 5000)]
+    steps: usize,
+    /// Observations to time.
+    #[arg(long, default_value_t = 20)]
+    observations: usize,
+}
+
+fn stats(name: &str, unit_scale: f64, unit: &str, mut v: Vec<f64>) {
+    v.sort_by(|a, b| a.total_cmp(b));
+    let pct = |p: f64| v[((v.len() as f64 - 1.0) * p).round() as usize];
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    println!(
+        "{name:<28} n={:<6} mean {:>9.3} {unit}  p50 {:>9.3} {unit}  p99 {:>9.3} {unit}  max {:>9.3} {unit}",
+        v.len(),
+        mean * unit_scale,
+        pct(0.5) * unit_scale,
+        pct(0.99) * unit_scale,
+        v[v.len() - 1] * unit_scale
+    );
+}
+
+impl BenchCmd {
+    /// Run the command.
+    pub fn run(self) -> Result<()> {
+        anyhow::ensure!(self.steps > 0 && self.observations > 0, "--steps and --observations must be positive");
+        let cfg = super::load_config(&self.scene)?;
+        let mut twin = Twin::new(&cfg)?;
+        println!("scene: default Sawyer + {:?} part '{}'; timestep {} s; camera {}x{}", twin.object().name, cfg.task.part, twin.timestep_s(), cfg.camera.width_px, cfg.camera.height_px);
+        // Physics: hold the neutral pose in position mode, gripper open.
+        let q = twin.arm_qpos();
+        twin.set_command(&JointCommand::hold(q, 0.02))?;
+        let mut step_times = Vec::with_capacity(self.steps);
+        for _ in 0..self.steps {
+            let t = Instant::now();
+            twin.step()?;
+            step_times.push(t.elapsed().as_secs_f64());
+        }
+        stats("physics step", 1e6, "us", step_times.clone());
+        let total: f64 = step_times.iter().sum();
+        println!("{:<28} {:.1}x real time", "physics speed", self.steps as f64 * twin.timestep_s() / total);
+
+        let rays = CameraRays::new(&cfg.camera);
+        let (mut render, mut back, mut sample, mut label, mut total) = (vec![], vec![], vec![], vec![], vec![]);
+        let mut last = None;
+        for _ in 0..self.observations {
+            twin.step_n(10)?;
+            let t = Instant::now();
+            let obs = twin.observe_with(&rays)?;
+            total.push(t.elapsed().as_secs_f64());
+            render.push(obs.timings.raycast_s);
+            back.push(obs.timings.backproject_s);
+            sample.push(obs.timings.sample_s);
+            label.push(obs.timings.label_s);
+            last = Some(obs);
+        }
+        stats("observe: ray-cast render", 1e3, "ms", render);
+        stats("observe: back-projection", 1e3, "ms", back);
+        stats("observe: FPS downsampling", 1e3, "ms", sample);
+        stats("observe: labels", 1e3, "ms", label);
+        stats("observe: total", 1e3, "ms", total);
+        let obs = last.expect("at least one observation");
+        let mut lt = Vec::new();
+        for _ in 0..200 {
+            let t = Instant::now();
+            let l = compute_labels(&obs.axis, &obs.points, &obs.mask)?;
+            lt.push(t.elapsed().as_secs_f64());
+            std::hint::black_box(l);
+        }
+        stats(&format!("labels ({} points)", obs.points.len()), 1e6, "us", lt);
+        println!("points: {} sampled from {} candidates; {} on the target part", obs.points.len(), obs.candidates, obs.mask.iter().filter(|m| **m).count());
+        Ok(())
+    }
+}

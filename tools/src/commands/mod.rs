@@ -1,0 +1,24 @@
+//! Subcommands.
+
+pub mod bench;
+pub mod config;
+pub mod observe;
+pub mod scene;
+
+use anyhow::{Context, Result};
+use flowbot_twin::SceneConfig;
+
+use crate::SceneArgs;
+
+/// Load the scene configuration named by the arguments (or the embedded default).
+pub fn load_config(args: &SceneArgs) -> Result<SceneConfig> {
+    let mut cfg = match &args.config {
+        Some(p) => SceneConfig::from_toml_file(p)?,
+        None => SceneConfig::default(),
+    };
+    if let Some(part) = &args.part {
+        cfg.task.part = part.clone();
+    }
+    cfg.validate().context("scene configuration")?;
+    Ok(cfg)
+}

@@ -1,0 +1,55 @@
+//! `flowbot`: the command line of the FlowBot++ digital twin.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::{Args, Parser, Subcommand};
+use tracing_subscriber::EnvFilter;
+
+mod commands;
+
+/// FlowBot++ digital twin and controller.
+#[derive(Debug, Parser)]
+#[command(name = "flowbot", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Options shared by commands that build a scene.
+#[derive(Debug, Clone, Args)]
+pub struct SceneArgs {
+    /// Scene configuration (TOML). Without it the embedded default scene is used; `flowbot
+    /// config` prints it.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Part to move (overrides task.part), e.g. "door" or "drawer".
+    #[arg(long)]
+    pub part: Option<String>,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Write the assembled scene MJCF for inspection (open it in MuJoCo's `simulate`).
+    Scene(commands::scene::SceneCmd),
+    /// Render one observation: depth PNGs, segmented PLY with flow and projection, JSON summary.
+    Observe(commands::observe::ObserveCmd),
+    /// Print the embedded default scene configuration as TOML.
+    Config(commands::config::ConfigCmd),
+    /// Measure physics step, observation and label times (prints figures).
+    Bench(commands::bench::BenchCmd),
+}
+
+fn main() -> Result<()> {
+    tracing_subscriber::fmt()
+        .with_env_filter(EnvFilter::try_from_env("FLOWBOT_LOG").unwrap_or_else(|_| EnvFilter::new("warn")))
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Scene(c) => c.run(),
+        Command::Observe(c) => c.run(),
+        Command::Config(c) => c.run(),
+        Command::Bench(c) => c.run(),
+    }
+}

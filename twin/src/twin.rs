@@ -1,0 +1,545 @@
+//! The MuJoCo twin: compiled scene, firmware-style drives, parts, and the plant interface.
+
+use flowbot_controller::{CommandMode, JointCommand, JointState, Plant, PlantStatus, RobotDescription};
+use flowbot_objects::{JointType, ObjectModel};
+use mujoco_rs::mujoco_c::{mjtDisableBit, mjtJoint, mjtWarning};
+use mujoco_rs::prelude::*;
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+use crate::config::{ObjectConfig, SceneConfig};
+use crate::drive::{ARM_DOF, DriveGains, servo_torque};
+use crate::error::{Result, TwinError};
+use crate::scene::{AssembledScene, assemble};
+
+/// MuJoCo warning names, index-aligned with `mjtWarning`.
+pub const WARNING_NAMES: [&str; 7] =
+    ["mjWARN_INERTIA", "mjWARN_CONTACTFULL", "mjWARN_CNSTRFULL", "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_BADCTRL"];
+
+/// Segmentation label of a geom (and of the points that hit it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+pub enum Segment {
+    /// Floor, pedestal-free scene geometry, anything else.
+    Background,
+    /// The robot (arm, gripper, pedestal).
+    Robot,
+    /// The object's base (everything of the object that is not a movable part).
+    ObjectBase,
+    /// Movable part `k` of the object (index into the object's parts).
+    Part(usize),
+}
+
+impl Segment {
+    /// Compact id written to point clouds: 0 background, 1 robot, 2 object base, 3 + k part k.
+    pub fn id(self) -> u8 {
+        match self {
+            Segment::Background => 0,
+            Segment::Robot => 1,
+            Segment::ObjectBase => 2,
+            Segment::Part(k) => 3 + k as u8,
+        }
+    }
+}
+
+/// A movable part resolved against the compiled model.
+#[derive(Debug, Clone)]
+pub struct PartRuntime {
+    /// Short name.
+    pub name: String,
+    /// Body id of the part's root body.
+    pub body_id: usize,
+    /// Joint id.
+    pub joint_id: usize,
+    /// Address in qpos.
+    pub qpos_adr: usize,
+    /// Revolute or prismatic.
+    pub joint_type: JointType,
+    /// Closed value [rad] / [m].
+    pub closed: f64,
+    /// Open value [rad] / [m].
+    pub open: f64,
+}
+
+/// The digital twin.
+pub struct Twin {
+    data: MjData<Box<MjModel>>,
+    scene: AssembledScene,
+    config: SceneConfig,
+    robot: RobotDescription,
+    arm_qpos: [usize; ARM_DOF],
+    arm_dof: [usize; ARM_DOF],
+    arm_act: [usize; ARM_DOF],
+    effort_nm: [f64; ARM_DOF],
+    gripper_act: usize,
+    finger_qpos: usize,
+    parts: Vec<PartRuntime>,
+    target: usize,
+    object_root: usize,
+    robot_root: usize,
+    geom_segment: Vec<Segment>,
+    camera_id: usize,
+    command: JointCommand<ARM_DOF>,
+    gains: DriveGains,
+    warnings_seen: [i32; 7],
+    fault: Option<String>,
+    torque: [f64; ARM_DOF],
+}
+
+fn lookup(model: &MjModel, kind: MjtObjBase, kind_name: &'static str, name: &str, context: &str) -> Result<usize> {
+    model.name_to_id(kind, name).ok_or_else(|| {
+        let n = match kind_name {
+            "joint" => model.ffi().njnt as usize,
+            "body" => model.ffi().nbody as usize,
+            "camera" => model.ffi().ncam as usize,
+            "site" => model.ffi().nsite as usize,
+            "actuator" => model.ffi().nu as usize,
+            _ => 0,
+        };
+        let mut known: Vec<&str> = (0..n).filter_map(|i| model.id_to_name(kind, i)).filter(|s| !s.is_empty()).collect();
+        known.truncate(40);
+        TwinError::UnknownName { kind: kind_name, name: name.to_string(), context: context.to_string(), known: known.join(", ") }
+    })
+}
+
+impl Twin {
+    /// Assemble, compile and initialise the scene.
+    pub fn new(config: &SceneConfig) -> Result<Self> {
+        let mut scene = assemble(config)?;
+        let context = match &config.object {
+            ObjectConfig::Cabinet(p) => format!("robot + cabinet '{}'", p.name),
+            ObjectConfig::Mjcf(m) => format!("robot + object from {}", m.path.display()),
+        };
+        let mut model = MjModel::from_xml_string(&scene.xml).map_err(|e| TwinError::Compile { context, message: e.to_string() })?;
+        // Never let MuJoCo silently reset a diverged state: warnings become errors in `step`.
+        model.opt_mut().disableflags |= mjtDisableBit::mjDSBL_AUTORESET as i32;
+        let robot = RobotDescription::from_mjcf(flowbot_robots::sawyer::MJCF, "robots/sawyer/sawyer.xml", "sawyer")?;
+
+        let ctx = "the assembled scene";
+        let mut arm_qpos = [0; ARM_DOF];
+        let mut arm_dof = [0; ARM_DOF];
+        let mut arm_act = [0; ARM_DOF];
+        for (i, name) in robot.chain.joint_names().iter().enumerate() {
+            let j = lookup(&model, MjtObjBase::mjOBJ_JOINT, "joint", name, ctx)?;
+            arm_qpos[i] = model.jnt_qposadr()[j] as usize;
+            arm_dof[i] = model.jnt_dofadr()[j] as usize;
+            arm_act[i] = lookup(&model, MjtObjBase::mjOBJ_ACTUATOR, "actuator", &format!("{name}_motor"), ctx)?;
+        }
+        let gripper_act = lookup(&model, MjtObjBase::mjOBJ_ACTUATOR, "actuator", flowbot_robots::sawyer::GRIPPER_ACTUATOR, ctx)?;
+        let lf = lookup(&model, MjtObjBase::mjOBJ_JOINT, "joint", flowbot_robots::sawyer::FINGER_JOINTS[0], ctx)?;
+        let finger_qpos = model.jnt_qposadr()[lf] as usize;
+        let robot_root = lookup(&model, MjtObjBase::mjOBJ_BODY, "body", flowbot_robots::sawyer::ROOT_BODY, ctx)?;
+        let object_ctx = format!("object '{}'", scene.object.name);
+        let object_root = lookup(&model, MjtObjBase::mjOBJ_BODY, "body", &scene.object.root_body, &object_ctx)?;
+        let mut parts = Vec::new();
+        for spec in scene.object.parts.iter_mut() {
+            let body_id = lookup(&model, MjtObjBase::mjOBJ_BODY, "body", &spec.body, &object_ctx)?;
+            let joint_id = lookup(&model, MjtObjBase::mjOBJ_JOINT, "joint", &spec.joint, &object_ctx)?;
+            let jt = model.jnt_type()[joint_id];
+            let joint_type = match jt {
+                mjtJoint::mjJNT_HINGE => JointType::Revolute,
+                mjtJoint::mjJNT_SLIDE => JointType::Prismatic,
+                other => {
+                    return Err(TwinError::config(
+                        format!("object part '{}' joint", spec.name),
+                        &spec.joint,
+                        format!("is a {other:?} joint; only hinge and slide joints can be articulated"),
+                    ));
+                }
+            };
+            if !model.jnt_limited()[joint_id] {
+                return Err(TwinError::config(
+                    format!("object part '{}' joint", spec.name),
+                    &spec.joint,
+                    "has no range; closed and open states are the ends of the joint range",
+                ));
+            }
+            if let ObjectConfig::Mjcf(_) = &config.object {
+                let r = model.jnt_range()[joint_id];
+                spec.joint_type = joint_type;
+                spec.closed = r[0];
+                spec.open = r[1];
+            }
+            parts.push(PartRuntime {
+                name: spec.name.clone(),
+                body_id,
+                joint_id,
+                qpos_adr: model.jnt_qposadr()[joint_id] as usize,
+                joint_type,
+                closed: spec.closed,
+                open: spec.open,
+            });
+        }
+        let target = parts.iter().position(|p| p.name == config.task.part).ok_or_else(|| TwinError::UnknownName {
+            kind: "part",
+            name: config.task.part.clone(),
+            context: format!("task.part of {object_ctx}"),
+            known: parts.iter().map(|p| p.name.clone()).collect::<Vec<_>>().join(", "),
+        })?;
+        let camera_id = lookup(&model, MjtObjBase::mjOBJ_CAMERA, "camera", &config.camera.name, "camera.name")?;
+
+        // Segmentation per geom: walk up the body tree.
+        let parent = model.body_parentid().to_vec();
+        let mut geom_segment = Vec::with_capacity(model.ffi().ngeom as usize);
+        for &b0 in model.geom_bodyid() {
+            let mut b = b0 as usize;
+            let seg = loop {
+                if b == robot_root {
+                    break Segment::Robot;
+                }
+                if let Some(k) = parts.iter().position(|p| p.body_id == b) {
+                    break Segment::Part(k);
+                }
+                if b == object_root {
+                    break Segment::ObjectBase;
+                }
+                if b == 0 {
+                    break Segment::Background;
+                }
+                b = parent[b] as usize;
+            };
+            geom_segment.push(seg);
+        }
+
+        let mut data = MjData::new(Box::new(model));
+        let pose = robot.pose(&config.robot.initial_pose).map_err(|_| TwinError::UnknownName {
+            kind: "pose",
+            name: config.robot.initial_pose.clone(),
+            context: "robot.initial_pose".into(),
+            known: robot.poses.keys().cloned().collect::<Vec<_>>().join(", "),
+        })?;
+        let mut q0 = [0.0; ARM_DOF];
+        q0.copy_from_slice(pose);
+        {
+            let qpos = data.qpos_mut();
+            for i in 0..ARM_DOF {
+                qpos[arm_qpos[i]] = q0[i];
+            }
+            qpos[finger_qpos] = config.robot.initial_gripper_opening_m;
+            let rf = finger_qpos + 1;
+            qpos[rf] = config.robot.initial_gripper_opening_m;
+            for p in &parts {
+                qpos[p.qpos_adr] = p.closed + config.task.initial_opening * (p.open - p.closed);
+            }
+        }
+        let command = JointCommand::hold(q0, config.robot.initial_gripper_opening_m);
+        let mut twin = Twin {
+            data,
+            scene,
+            config: config.clone(),
+            robot,
+            arm_qpos,
+            arm_dof,
+            arm_act,
+            effort_nm: [80.0, 80.0, 40.0, 40.0, 9.0, 9.0, 9.0],
+            gripper_act,
+            finger_qpos,
+            parts,
+            target,
+            object_root,
+            robot_root,
+            geom_segment,
+            camera_id,
+            command,
+            gains: DriveGains::default(),
+            warnings_seen: [0; 7],
+            fault: None,
+            torque: [0.0; ARM_DOF],
+        };
+        twin.effort_nm.copy_from_slice(&twin.robot.limits.effort_nm);
+        twin.apply_command();
+        twin.data.forward();
+        twin.check_warnings()?;
+        Ok(twin)
+    }
+
+    /// The configuration the twin was built from.
+    pub fn config(&self) -> &SceneConfig {
+        &self.config
+    }
+
+    /// The assembled MJCF text.
+    pub fn scene_xml(&self) -> &str {
+        &self.scene.xml
+    }
+
+    /// The object description.
+    pub fn object(&self) -> &ObjectModel {
+        &self.scene.object
+    }
+
+    /// The robot description (parsed from the same MJCF the scene compiled).
+    pub fn robot(&self) -> &RobotDescription {
+        &self.robot
+    }
+
+    /// Movable parts.
+    pub fn parts(&self) -> &[PartRuntime] {
+        &self.parts
+    }
+
+    /// Index of the task's target part.
+    pub fn target_part(&self) -> usize {
+        self.target
+    }
+
+    /// Body id of the object's root.
+    pub fn object_root_body(&self) -> usize {
+        self.object_root
+    }
+
+    /// Body id of the robot's root.
+    pub fn robot_root_body(&self) -> usize {
+        self.robot_root
+    }
+
+    /// Segmentation label of every geom.
+    pub fn geom_segments(&self) -> &[Segment] {
+        &self.geom_segment
+    }
+
+    /// Camera id of the configured depth camera.
+    pub fn camera_id(&self) -> usize {
+        self.camera_id
+    }
+
+    /// The compiled model.
+    pub fn model(&self) -> &MjModel {
+        self.data.model()
+    }
+
+    /// The simulation data.
+    pub fn data(&self) -> &MjData<Box<MjModel>> {
+        &self.data
+    }
+
+    /// Mutable simulation data (for tests and tools; call [`Twin::forward`] after editing state).
+    pub fn data_mut(&mut self) -> &mut MjData<Box<MjModel>> {
+        &mut self.data
+    }
+
+    /// Simulated time [s].
+    pub fn time_s(&self) -> f64 {
+        self.data.time()
+    }
+
+    /// Physics timestep [s].
+    pub fn timestep_s(&self) -> f64 {
+        self.data.model().opt().timestep
+    }
+
+    /// Recompute positions-dependent quantities (kinematics, camera poses) after editing state.
+    pub fn forward(&mut self) -> Result<()> {
+        self.data.forward();
+        self.check_warnings()
+    }
+
+    /// Joint id by name, with an error listing known joints.
+    pub fn joint_id(&self, name: &str) -> Result<usize> {
+        lookup(self.data.model(), MjtObjBase::mjOBJ_JOINT, "joint", name, "the scene")
+    }
+
+    /// Position of a one-dof joint by name [rad] or [m].
+    pub fn joint_qpos(&self, name: &str) -> Result<f64> {
+        let j = self.joint_id(name)?;
+        Ok(self.data.qpos()[self.data.model().jnt_qposadr()[j] as usize])
+    }
+
+    /// Set a one-dof joint's position by name and recompute kinematics.
+    pub fn set_joint_qpos(&mut self, name: &str, value: f64) -> Result<()> {
+        if !value.is_finite() {
+            return Err(TwinError::InvalidCommand { field: format!("joint '{name}' position"), value, reason: "not finite".into() });
+        }
+        let j = self.joint_id(name)?;
+        let adr = self.data.model().jnt_qposadr()[j] as usize;
+        self.data.qpos_mut()[adr] = value;
+        self.forward()
+    }
+
+    /// Set part `k` to a fraction of its range (0 closed, 1 open) and recompute kinematics.
+    pub fn set_part_opening(&mut self, k: usize, fraction: f64) -> Result<()> {
+        let p = self.parts.get(k).ok_or_else(|| TwinError::UnknownName {
+            kind: "part index",
+            name: k.to_string(),
+            context: "set_part_opening".into(),
+            known: format!("0 … {}", self.parts.len().saturating_sub(1)),
+        })?;
+        let v = p.closed + fraction * (p.open - p.closed);
+        let adr = p.qpos_adr;
+        self.data.qpos_mut()[adr] = v;
+        self.forward()
+    }
+
+    /// Current joint value of part `k`.
+    pub fn part_qpos(&self, k: usize) -> f64 {
+        self.data.qpos()[self.parts[k].qpos_adr]
+    }
+
+    /// Arm joint positions [rad].
+    pub fn arm_qpos(&self) -> [f64; ARM_DOF] {
+        let q = self.data.qpos();
+        std::array::from_fn(|i| q[self.arm_qpos[i]])
+    }
+
+    /// Set arm joint positions [rad] (teleport; zero velocity) and recompute kinematics.
+    pub fn set_arm_qpos(&mut self, q: &[f64; ARM_DOF]) -> Result<()> {
+        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+            return Err(TwinError::InvalidCommand { field: format!("arm position[{i}]"), value: q[i], reason: "not finite".into() });
+        }
+        for i in 0..ARM_DOF {
+            let a = self.arm_qpos[i];
+            let d = self.arm_dof[i];
+            self.data.qpos_mut()[a] = q[i];
+            self.data.qvel_mut()[d] = 0.0;
+        }
+        self.forward()
+    }
+
+    /// World pose of a site by name.
+    pub fn site_pose(&self, name: &str) -> Result<Isometry3<f64>> {
+        let id = lookup(self.data.model(), MjtObjBase::mjOBJ_SITE, "site", name, "the scene")?;
+        let p = self.data.site_xpos()[id];
+        let m = self.data.site_xmat()[id];
+        let r = Matrix3::new(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]);
+        let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
+        Ok(Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rot))
+    }
+
+    /// World pose (position, rotation matrix) of the depth camera; the camera looks along −z.
+    pub fn camera_pose(&self) -> (Vector3<f64>, Matrix3<f64>) {
+        let p = self.data.cam_xpos()[self.camera_id];
+        let m = self.data.cam_xmat()[self.camera_id];
+        (Vector3::new(p[0], p[1], p[2]), Matrix3::new(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]))
+    }
+
+    /// Validate and latch a command; it is applied on every physics step until replaced.
+    pub fn set_command(&mut self, cmd: &JointCommand<ARM_DOF>) -> Result<()> {
+        if let Some((field, i, value)) = cmd.first_non_finite() {
+            let f = if field == "gripper_opening_m" { field.to_string() } else { format!("{field}[{i}]") };
+            return Err(TwinError::InvalidCommand { field: f, value, reason: "not finite".into() });
+        }
+        if cmd.mode == CommandMode::Position {
+            for i in 0..ARM_DOF {
+                let (lo, hi) = (self.robot.limits.position_min_rad[i], self.robot.limits.position_max_rad[i]);
+                if cmd.position_rad[i] < lo || cmd.position_rad[i] > hi {
+                    return Err(TwinError::InvalidCommand {
+                        field: format!("position_rad[{i}] ({})", self.robot.chain.joint_names()[i]),
+                        value: cmd.position_rad[i],
+                        reason: format!("outside the joint range [{lo}, {hi}]"),
+                    });
+                }
+            }
+        }
+        self.command = *cmd;
+        Ok(())
+    }
+
+    /// The latched command.
+    pub fn command(&self) -> &JointCommand<ARM_DOF> {
+        &self.command
+    }
+
+    /// Servo torque applied on the last step (before MuJoCo's gravity compensation) [N·m].
+    pub fn servo_torque_nm(&self) -> [f64; ARM_DOF] {
+        self.torque
+    }
+
+    fn apply_command(&mut self) {
+        let q = self.data.qpos();
+        let qd = self.data.qvel();
+        let qa: [f64; ARM_DOF] = std::array::from_fn(|i| q[self.arm_qpos[i]]);
+        let qda: [f64; ARM_DOF] = std::array::from_fn(|i| qd[self.arm_dof[i]]);
+        let mut tau = [0.0; ARM_DOF];
+        servo_torque(&self.gains, &self.command, &qa, &qda, &mut tau);
+        for (t, lim) in tau.iter_mut().zip(self.effort_nm) {
+            *t = t.clamp(-lim, lim);
+        }
+        self.torque = tau;
+        let g = self.command.gripper_opening_m.clamp(0.0, flowbot_robots::sawyer::FINGER_TRAVEL_M);
+        let ctrl = self.data.ctrl_mut();
+        for i in 0..ARM_DOF {
+            ctrl[self.arm_act[i]] = tau[i];
+        }
+        ctrl[self.gripper_act] = g;
+    }
+
+    fn check_warnings(&mut self) -> Result<()> {
+        let w = self.data.warning();
+        for i in 0..mjtWarning::mjNWARNING as usize {
+            if w[i].number > self.warnings_seen[i] {
+                let err = TwinError::Simulation { time_s: self.data.time(), warning: WARNING_NAMES[i], info: w[i].lastinfo };
+                self.warnings_seen[i] = w[i].number;
+                self.fault = Some(err.to_string());
+                return Err(err);
+            }
+        }
+        Ok(())
+    }
+
+    /// The fault that stopped the simulation, if any.
+    pub fn fault(&self) -> Option<&str> {
+        self.fault.as_deref()
+    }
+
+    /// One physics step with the latched command. After a fault every call returns the fault.
+    pub fn step(&mut self) -> Result<()> {
+        if let Some(f) = &self.fault {
+            return Err(TwinError::Mjcf { source_name: "twin".into(), message: format!("simulation is faulted: {f}") });
+        }
+        self.apply_command();
+        self.data.step();
+        self.check_warnings()?;
+        if let Some(i) = self.data.qpos().iter().position(|v| !v.is_finite()) {
+            let err = TwinError::Simulation { time_s: self.data.time(), warning: "non-finite qpos", info: i as i32 };
+            self.fault = Some(err.to_string());
+            return Err(err);
+        }
+        Ok(())
+    }
+
+    /// `n` physics steps.
+    pub fn step_n(&mut self, n: usize) -> Result<()> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Joint state of the arm and gripper.
+    pub fn joint_state(&self) -> JointState<ARM_DOF> {
+        let q = self.data.qpos();
+        let qd = self.data.qvel();
+        let f = self.data.qfrc_actuator();
+        JointState {
+            time_s: self.data.time(),
+            position_rad: std::array::from_fn(|i| q[self.arm_qpos[i]]),
+            velocity_rad_s: std::array::from_fn(|i| qd[self.arm_dof[i]]),
+            effort_nm: std::array::from_fn(|i| f[self.arm_dof[i]]),
+            gripper_opening_m: q[self.finger_qpos],
+        }
+    }
+}
+
+impl Plant<ARM_DOF> for Twin {
+    fn read(&mut self, state: &mut JointState<ARM_DOF>) -> PlantStatus {
+        if let Some(f) = &self.fault {
+            return PlantStatus::Fault { reason: f.clone() };
+        }
+        *state = self.joint_state();
+        PlantStatus::Ok
+    }
+
+    fn write(&mut self, command: &JointCommand<ARM_DOF>) -> PlantStatus {
+        match self.set_command(command) {
+            Ok(()) => PlantStatus::Ok,
+            Err(TwinError::InvalidCommand { field, value, reason }) => PlantStatus::CommandRejected { field, reason: format!("{value}: {reason}") },
+            Err(e) => PlantStatus::Fault { reason: e.to_string() },
+        }
+    }
+
+    fn advance(&mut self, period_s: f64) -> PlantStatus {
+        let n = (period_s / self.timestep_s()).round().max(1.0) as usize;
+        match self.step_n(n) {
+            Ok(()) => PlantStatus::Ok,
+            Err(e) => PlantStatus::Fault { reason: e.to_string() },
+        }
+    }
+}
