@@ -24,7 +24,9 @@ pub enum DescriptionError {
         name: String,
     },
     /// An attribute has a value that cannot be parsed or is out of its domain.
-    #[error("robot description {source_name}: <{element} name='{name}'> attribute '{attribute}': {message}")]
+    #[error(
+        "robot description {source_name}: <{element} name='{name}'> attribute '{attribute}': {message}"
+    )]
     BadAttribute {
         /// Which description.
         source_name: String,
@@ -38,7 +40,9 @@ pub enum DescriptionError {
         message: String,
     },
     /// The description uses an MJCF feature the controller's parser does not interpret.
-    #[error("robot description {source_name}: <{element} name='{name}'> uses '{feature}', which the controller's kinematics parser does not support; {hint}")]
+    #[error(
+        "robot description {source_name}: <{element} name='{name}'> uses '{feature}', which the controller's kinematics parser does not support; {hint}"
+    )]
     Unsupported {
         /// Which description.
         source_name: String,

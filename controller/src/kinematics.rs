@@ -77,11 +77,13 @@ pub struct KinematicChain {
 impl KinematicChain {
     /// Build the chain from the world body to site `site` in an MJCF description.
     pub fn from_mjcf(mjcf: &Mjcf<'_>, site: &str) -> Result<Self, DescriptionError> {
-        let site_node = mjcf.find("site", site).ok_or_else(|| DescriptionError::UnknownName {
-            source_name: mjcf.source_name().to_string(),
-            kind: "site",
-            name: site.to_string(),
-        })?;
+        let site_node = mjcf
+            .find("site", site)
+            .ok_or_else(|| DescriptionError::UnknownName {
+                source_name: mjcf.source_name().to_string(),
+                kind: "site",
+                name: site.to_string(),
+            })?;
         let tip = mjcf.local_frame(site_node)?;
         // Walk up to the worldbody collecting bodies.
         let mut bodies: Vec<Node<'_, '_>> = Vec::new();
@@ -90,9 +92,19 @@ impl KinematicChain {
             match n.tag_name().name() {
                 "body" => bodies.push(n),
                 "worldbody" => break,
-                "frame" => return Err(mjcf.unsupported(n, "<frame>", "fold the frame into its child bodies' pos/quat")),
+                "frame" => {
+                    return Err(mjcf.unsupported(
+                        n,
+                        "<frame>",
+                        "fold the frame into its child bodies' pos/quat",
+                    ));
+                }
                 other => {
-                    return Err(mjcf.unsupported(n, other, "sites must sit inside bodies under <worldbody>"));
+                    return Err(mjcf.unsupported(
+                        n,
+                        other,
+                        "sites must sit inside bodies under <worldbody>",
+                    ));
                 }
             }
             cur = n.parent_element();
@@ -103,14 +115,27 @@ impl KinematicChain {
         for body in bodies {
             let offset = mjcf.local_frame(body)?;
             let mut joints = Vec::new();
-            for j in body.children().filter(|n| n.has_tag_name("joint") || n.has_tag_name("freejoint")) {
+            for j in body
+                .children()
+                .filter(|n| n.has_tag_name("joint") || n.has_tag_name("freejoint"))
+            {
                 if j.has_tag_name("freejoint") {
-                    return Err(mjcf.unsupported(j, "freejoint", "a serial chain cannot contain a free joint"));
+                    return Err(mjcf.unsupported(
+                        j,
+                        "freejoint",
+                        "a serial chain cannot contain a free joint",
+                    ));
                 }
                 let kind = match mjcf.attr(j, "type").unwrap_or("hinge") {
                     "hinge" => JointKind::Revolute,
                     "slide" => JointKind::Prismatic,
-                    other => return Err(mjcf.unsupported(j, &format!("type=\"{other}\""), "only hinge and slide joints form a serial chain")),
+                    other => {
+                        return Err(mjcf.unsupported(
+                            j,
+                            &format!("type=\"{other}\""),
+                            "only hinge and slide joints form a serial chain",
+                        ));
+                    }
                 };
                 let name = j
                     .attribute("name")
@@ -127,18 +152,39 @@ impl KinematicChain {
                     Some(t) => {
                         let r = mjcf.parse_array::<2>(j, "range", t)?;
                         if r[0] >= r[1] {
-                            return Err(mjcf.bad_attr(j, "range", format!("lower {} is not below upper {}", r[0], r[1])));
+                            return Err(mjcf.bad_attr(
+                                j,
+                                "range",
+                                format!("lower {} is not below upper {}", r[0], r[1]),
+                            ));
                         }
                         (r[0], r[1])
                     }
-                    None => return Err(mjcf.bad_attr(j, "range", "chain joints need a range".into())),
+                    None => {
+                        return Err(mjcf.bad_attr(j, "range", "chain joints need a range".into()));
+                    }
                 };
                 joint_names.push(name.clone());
-                joints.push(ChainJoint { name, kind, axis: mjcf.axis(j)?, anchor, range });
+                joints.push(ChainJoint {
+                    name,
+                    kind,
+                    axis: mjcf.axis(j)?,
+                    anchor,
+                    range,
+                });
             }
-            links.push(ChainLink { body: Mjcf::name_of(body), offset, joints });
+            links.push(ChainLink {
+                body: Mjcf::name_of(body),
+                offset,
+                joints,
+            });
         }
-        Ok(KinematicChain { links, tip, tip_name: site.to_string(), joint_names })
+        Ok(KinematicChain {
+            links,
+            tip,
+            tip_name: site.to_string(),
+            joint_names,
+        })
     }
 
     /// Number of joints (degrees of freedom) in the chain.
@@ -168,17 +214,28 @@ impl KinematicChain {
 
     fn check(&self, q: &[f64]) -> Result<(), KinematicsError> {
         if q.len() != self.dof() {
-            return Err(KinematicsError::WrongLength { expected: self.dof(), got: q.len() });
+            return Err(KinematicsError::WrongLength {
+                expected: self.dof(),
+                got: q.len(),
+            });
         }
         if let Some((index, &value)) = q.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(KinematicsError::NotFinite { index, name: self.joint_names[index].clone(), value });
+            return Err(KinematicsError::NotFinite {
+                index,
+                name: self.joint_names[index].clone(),
+                value,
+            });
         }
         Ok(())
     }
 
     /// Visit every joint with its world axis, world anchor and index; returns the tip pose.
     /// No heap allocation.
-    fn walk(&self, q: &[f64], mut visit: impl FnMut(usize, JointKind, Vector3<f64>, Vector3<f64>)) -> Isometry3<f64> {
+    fn walk(
+        &self,
+        q: &[f64],
+        mut visit: impl FnMut(usize, JointKind, Vector3<f64>, Vector3<f64>),
+    ) -> Isometry3<f64> {
         let mut frame = Isometry3::identity();
         let mut i = 0;
         for link in &self.links {
@@ -193,7 +250,10 @@ impl KinematicChain {
                         // Rotate about the anchor: T(a) R T(-a).
                         Isometry3::from_parts(Translation3::from(j.anchor - r * j.anchor), r)
                     }
-                    JointKind::Prismatic => Isometry3::from_parts(Translation3::from(j.axis * q[i]), UnitQuaternion::identity()),
+                    JointKind::Prismatic => Isometry3::from_parts(
+                        Translation3::from(j.axis * q[i]),
+                        UnitQuaternion::identity(),
+                    ),
                 };
                 frame *= motion;
                 i += 1;
@@ -211,9 +271,19 @@ impl KinematicChain {
     /// Geometric Jacobian of the tip site in the world frame: rows 0–2 linear velocity [m/s per
     /// unit joint rate], rows 3–5 angular velocity [rad/s per unit joint rate]. Writes into `out`
     /// (6 × dof) without allocating and returns the tip pose.
-    pub fn jacobian_into(&self, q: &[f64], out: &mut Matrix6xX<f64>) -> Result<Isometry3<f64>, KinematicsError> {
+    pub fn jacobian_into(
+        &self,
+        q: &[f64],
+        out: &mut Matrix6xX<f64>,
+    ) -> Result<Isometry3<f64>, KinematicsError> {
         self.check(q)?;
-        assert_eq!(out.ncols(), self.dof(), "jacobian_into: output has {} columns, chain has {} joints", out.ncols(), self.dof());
+        assert_eq!(
+            out.ncols(),
+            self.dof(),
+            "jacobian_into: output has {} columns, chain has {} joints",
+            out.ncols(),
+            self.dof()
+        );
         // First pass: tip position. Second pass: columns (joint frames are recomputed; cheap).
         let tip = self.walk(q, |_, _, _, _| {});
         let p_tip = tip.translation.vector;

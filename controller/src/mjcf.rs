@@ -24,7 +24,10 @@ pub struct Mjcf<'a> {
 }
 
 /// Parse MJCF text; the returned document must outlive the [`Mjcf`] view.
-pub fn parse_document<'a>(text: &'a str, source_name: &str) -> Result<Document<'a>, DescriptionError> {
+pub fn parse_document<'a>(
+    text: &'a str,
+    source_name: &str,
+) -> Result<Document<'a>, DescriptionError> {
     Document::parse(text).map_err(|e| DescriptionError::Xml {
         source_name: source_name.to_string(),
         message: e.to_string(),
@@ -38,11 +41,18 @@ impl<'a> Mjcf<'a> {
         if root.tag_name().name() != "mujoco" {
             return Err(DescriptionError::Xml {
                 source_name: source_name.to_string(),
-                message: format!("root element is <{}>, expected <mujoco>", root.tag_name().name()),
+                message: format!(
+                    "root element is <{}>, expected <mujoco>",
+                    root.tag_name().name()
+                ),
             });
         }
-        let mut me = Mjcf { doc, source_name: source_name.to_string(), defaults: HashMap::new() };
-        for node in root.descendants().filter(|n| n.has_tag_name("include")) {
+        let mut me = Mjcf {
+            doc,
+            source_name: source_name.to_string(),
+            defaults: HashMap::new(),
+        };
+        if let Some(node) = root.descendants().find(|n| n.has_tag_name("include")) {
             return Err(me.unsupported(node, "<include>", "inline the included file"));
         }
         for top in root.children().filter(|n| n.has_tag_name("default")) {
@@ -92,7 +102,9 @@ impl<'a> Mjcf<'a> {
         let tag = node.tag_name().name();
         let mut class = Some(self.class_of(node));
         while let Some(c) = class {
-            let Some((parent, dnode)) = self.defaults.get(&c) else { break };
+            let Some((parent, dnode)) = self.defaults.get(&c) else {
+                break;
+            };
             if let Some(el) = dnode.children().find(|n| n.has_tag_name(tag))
                 && let Some(v) = el.attribute(attr)
             {
@@ -109,7 +121,12 @@ impl<'a> Mjcf<'a> {
     }
 
     /// An "unsupported feature" error for `node`.
-    pub fn unsupported(&self, node: Node<'_, '_>, feature: &str, hint: &'static str) -> DescriptionError {
+    pub fn unsupported(
+        &self,
+        node: Node<'_, '_>,
+        feature: &str,
+        hint: &'static str,
+    ) -> DescriptionError {
         DescriptionError::Unsupported {
             source_name: self.source_name.clone(),
             element: node.tag_name().name().to_string(),
@@ -120,7 +137,12 @@ impl<'a> Mjcf<'a> {
     }
 
     /// A "bad attribute" error for `node`.
-    pub fn bad_attr(&self, node: Node<'_, '_>, attribute: &'static str, message: String) -> DescriptionError {
+    pub fn bad_attr(
+        &self,
+        node: Node<'_, '_>,
+        attribute: &'static str,
+        message: String,
+    ) -> DescriptionError {
         DescriptionError::BadAttribute {
             source_name: self.source_name.clone(),
             element: node.tag_name().name().to_string(),
@@ -139,12 +161,21 @@ impl<'a> Mjcf<'a> {
     ) -> Result<[f64; N], DescriptionError> {
         let values = self.parse_list(node, attribute, text)?;
         values.as_slice().try_into().map_err(|_| {
-            self.bad_attr(node, attribute, format!("expected {N} numbers, found {} in '{text}'", values.len()))
+            self.bad_attr(
+                node,
+                attribute,
+                format!("expected {N} numbers, found {} in '{text}'", values.len()),
+            )
         })
     }
 
     /// Parse a whitespace-separated list of finite numbers.
-    pub fn parse_list(&self, node: Node<'_, '_>, attribute: &'static str, text: &str) -> Result<Vec<f64>, DescriptionError> {
+    pub fn parse_list(
+        &self,
+        node: Node<'_, '_>,
+        attribute: &'static str,
+        text: &str,
+    ) -> Result<Vec<f64>, DescriptionError> {
         text.split_whitespace()
             .map(|tok| match tok.parse::<f64>() {
                 Ok(v) if v.is_finite() => Ok(v),
@@ -157,8 +188,14 @@ impl<'a> Mjcf<'a> {
     /// Local frame (`pos`, `quat`) of a body or site relative to its parent body.
     pub fn local_frame(&self, node: Node<'a, 'a>) -> Result<Isometry3<f64>, DescriptionError> {
         for alt in ALT_ORIENTATIONS {
-            if node.attribute(alt).is_some() || (node.has_tag_name("site") && self.attr(node, alt).is_some()) {
-                return Err(self.unsupported(node, alt, "write the orientation as quat=\"w x y z\""));
+            if node.attribute(alt).is_some()
+                || (node.has_tag_name("site") && self.attr(node, alt).is_some())
+            {
+                return Err(self.unsupported(
+                    node,
+                    alt,
+                    "write the orientation as quat=\"w x y z\"",
+                ));
             }
         }
         let pos = match self.attr(node, "pos") {
@@ -181,7 +218,9 @@ impl<'a> Mjcf<'a> {
 
     /// Find an element by tag and name anywhere under `<mujoco>`.
     pub fn find(&self, tag: &str, name: &str) -> Option<Node<'a, 'a>> {
-        self.root().descendants().find(|n| n.has_tag_name(tag) && n.attribute("name") == Some(name))
+        self.root()
+            .descendants()
+            .find(|n| n.has_tag_name(tag) && n.attribute("name") == Some(name))
     }
 
     /// A `<custom><numeric>` entry's data.
@@ -201,7 +240,10 @@ impl<'a> Mjcf<'a> {
     }
 
     /// All `<custom><numeric>` names that start with `prefix`, with their data.
-    pub fn custom_numerics_with_prefix(&self, prefix: &str) -> Result<Vec<(String, Vec<f64>)>, DescriptionError> {
+    pub fn custom_numerics_with_prefix(
+        &self,
+        prefix: &str,
+    ) -> Result<Vec<(String, Vec<f64>)>, DescriptionError> {
         let mut out = Vec::new();
         for node in self
             .root()
@@ -213,7 +255,10 @@ impl<'a> Mjcf<'a> {
             if let Some(name) = node.attribute("name")
                 && let Some(rest) = name.strip_prefix(prefix)
             {
-                out.push((rest.to_string(), self.parse_list(node, "data", node.attribute("data").unwrap_or(""))?));
+                out.push((
+                    rest.to_string(),
+                    self.parse_list(node, "data", node.attribute("data").unwrap_or(""))?,
+                ));
             }
         }
         Ok(out)

@@ -44,8 +44,11 @@ impl<const N: usize> JointCommand<N> {
 
     /// The first non-finite field, as (field name, index, value); `None` when all are finite.
     pub fn first_non_finite(&self) -> Option<(&'static str, usize, f64)> {
-        let fields: [(&'static str, &[f64]); 3] =
-            [("position_rad", &self.position_rad), ("velocity_rad_s", &self.velocity_rad_s), ("effort_nm", &self.effort_nm)];
+        let fields: [(&'static str, &[f64]); 3] = [
+            ("position_rad", &self.position_rad),
+            ("velocity_rad_s", &self.velocity_rad_s),
+            ("effort_nm", &self.effort_nm),
+        ];
         for (name, values) in fields {
             if let Some((i, v)) = values.iter().enumerate().find(|(_, v)| !v.is_finite()) {
                 return Some((name, i, *v));

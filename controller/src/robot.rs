@@ -51,7 +51,10 @@ impl RobotDescription {
             .split_whitespace()
             .map(str::to_string)
             .collect();
-        let site = mjcf.custom_text(&format!("{name}/ee_site"))?.trim().to_string();
+        let site = mjcf
+            .custom_text(&format!("{name}/ee_site"))?
+            .trim()
+            .to_string();
         let chain = KinematicChain::from_mjcf(&mjcf, &site)?;
         let bad = |attribute: &'static str, message: String| DescriptionError::BadAttribute {
             source_name: source_name.to_string(),
@@ -131,15 +134,26 @@ impl RobotDescription {
             }
             poses.insert(pose, q);
         }
-        Ok(RobotDescription { name: name.to_string(), chain, limits, poses })
+        Ok(RobotDescription {
+            name: name.to_string(),
+            chain,
+            limits,
+            poses,
+        })
     }
 
     /// A named pose, or an error listing the known names.
     pub fn pose(&self, name: &str) -> Result<&[f64], DescriptionError> {
-        self.poses.get(name).map(Vec::as_slice).ok_or_else(|| DescriptionError::UnknownName {
-            source_name: self.name.clone(),
-            kind: "pose",
-            name: format!("{name} (known: {})", self.poses.keys().cloned().collect::<Vec<_>>().join(", ")),
-        })
+        self.poses
+            .get(name)
+            .map(Vec::as_slice)
+            .ok_or_else(|| DescriptionError::UnknownName {
+                source_name: self.name.clone(),
+                kind: "pose",
+                name: format!(
+                    "{name} (known: {})",
+                    self.poses.keys().cloned().collect::<Vec<_>>().join(", ")
+                ),
+            })
     }
 }

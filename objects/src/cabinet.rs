@@ -67,7 +67,10 @@ impl Default for CabinetParams {
             drawer_damping: 2.0,
             drawer_frictionloss: 1.0,
             free_base: false,
-            pose: Pose { position_m: [1.0, 0.0, 0.0], yaw_rad: 0.0 },
+            pose: Pose {
+                position_m: [1.0, 0.0, 0.0],
+                yaw_rad: 0.0,
+            },
         }
     }
 }
@@ -105,7 +108,11 @@ impl CabinetParams {
         ];
         for (field, value) in positive {
             if !value.is_finite() || value <= 0.0 {
-                return Err(ParamError { field, value, reason: "must be a positive finite number" });
+                return Err(ParamError {
+                    field,
+                    value,
+                    reason: "must be a positive finite number",
+                });
             }
         }
         for (field, value) in [
@@ -116,23 +123,47 @@ impl CabinetParams {
             ("pose.yaw_rad", self.pose.yaw_rad),
         ] {
             if !value.is_finite() || (field != "pose.yaw_rad" && value < 0.0) {
-                return Err(ParamError { field, value, reason: "must be finite and not negative" });
+                return Err(ParamError {
+                    field,
+                    value,
+                    reason: "must be finite and not negative",
+                });
             }
         }
         if let Some(v) = self.pose.position_m.iter().find(|v| !v.is_finite()) {
-            return Err(ParamError { field: "pose.position_m", value: *v, reason: "must be finite" });
+            return Err(ParamError {
+                field: "pose.position_m",
+                value: *v,
+                reason: "must be finite",
+            });
         }
         if 2.0 * self.handle_radius_m >= 0.0416 {
-            return Err(ParamError { field: "handle_radius_m", value: self.handle_radius_m, reason: "handle is wider than the gripper's 41.7 mm stroke" });
+            return Err(ParamError {
+                field: "handle_radius_m",
+                value: self.handle_radius_m,
+                reason: "handle is wider than the gripper's 41.7 mm stroke",
+            });
         }
         if self.drawer_height_m + 4.0 * self.panel_m + 0.15 > self.height_m {
-            return Err(ParamError { field: "drawer_height_m", value: self.drawer_height_m, reason: "leaves less than 0.15 m for the door compartment" });
+            return Err(ParamError {
+                field: "drawer_height_m",
+                value: self.drawer_height_m,
+                reason: "leaves less than 0.15 m for the door compartment",
+            });
         }
         if self.drawer_travel_m > self.depth_m - 2.0 * self.panel_m {
-            return Err(ParamError { field: "drawer_travel_m", value: self.drawer_travel_m, reason: "longer than the drawer box" });
+            return Err(ParamError {
+                field: "drawer_travel_m",
+                value: self.drawer_travel_m,
+                reason: "longer than the drawer box",
+            });
         }
         if self.door_range_rad > 2.0 {
-            return Err(ParamError { field: "door_range_rad", value: self.door_range_rad, reason: "the door would hit the carcass side (max 2 rad)" });
+            return Err(ParamError {
+                field: "door_range_rad",
+                value: self.door_range_rad,
+                reason: "the door would hit the carcass side (max 2 rad)",
+            });
         }
         Ok(())
     }
@@ -154,18 +185,34 @@ impl CabinetParams {
         let r = self.handle_radius_m;
         let so = self.handle_standoff_m;
         let mut b = String::new();
-        let base_joint = if self.free_base { format!("<freejoint name=\"{n}/base_free\"/>") } else { String::new() };
+        let base_joint = if self.free_base {
+            format!("<freejoint name=\"{n}/base_free\"/>")
+        } else {
+            String::new()
+        };
         b += &format!(
             "<body name=\"{n}\" pos=\"{}\" quat=\"{}\" childclass=\"{n}/obj\">\n  {base_joint}\n",
             self.pose.pos_attr(),
             self.pose.quat_attr()
         );
         let panel = |name: &str, pos: [f64; 3], half: [f64; 3]| {
-            format!("  <geom name=\"{n}/{name}\" type=\"box\" pos=\"{}\" size=\"{}\"/>\n", fmt3(pos), fmt3(half))
+            format!(
+                "  <geom name=\"{n}/{name}\" type=\"box\" pos=\"{}\" size=\"{}\"/>\n",
+                fmt3(pos),
+                fmt3(half)
+            )
         };
         b += &panel("back", [hd - t / 2.0, 0.0, h / 2.0], [t / 2.0, hw, h / 2.0]);
-        b += &panel("side_left", [0.0, -hw + t / 2.0, h / 2.0], [hd, t / 2.0, h / 2.0]);
-        b += &panel("side_right", [0.0, hw - t / 2.0, h / 2.0], [hd, t / 2.0, h / 2.0]);
+        b += &panel(
+            "side_left",
+            [0.0, -hw + t / 2.0, h / 2.0],
+            [hd, t / 2.0, h / 2.0],
+        );
+        b += &panel(
+            "side_right",
+            [0.0, hw - t / 2.0, h / 2.0],
+            [hd, t / 2.0, h / 2.0],
+        );
         b += &panel("top", [0.0, 0.0, h - t / 2.0], [hd, hw, t / 2.0]);
         b += &panel("bottom", [0.0, 0.0, t / 2.0], [hd, hw - t, t / 2.0]);
         b += &panel("divider", [0.0, 0.0, divider_z], [hd - t, hw - t, t / 2.0]);
@@ -179,7 +226,11 @@ impl CabinetParams {
         );
         b += &format!(
             "    <geom name=\"{n}/door_panel\" type=\"box\" pos=\"0 {} {}\" size=\"{} {} {}\" class=\"{n}/front\"/>\n",
-            door_w / 2.0, door_h / 2.0, t / 2.0, door_w / 2.0, door_h / 2.0
+            door_w / 2.0,
+            door_h / 2.0,
+            t / 2.0,
+            door_w / 2.0,
+            door_h / 2.0
         );
         // Vertical bar handle near the free edge, at about two thirds of the door height.
         let hy = door_w - 0.06;
@@ -188,12 +239,15 @@ impl CabinetParams {
         let half_len = 0.07;
         b += &format!(
             "    <geom name=\"{n}/door_handle\" type=\"capsule\" fromto=\"{hx} {hy} {} {hx} {hy} {}\" size=\"{r}\" class=\"{n}/handle\"/>\n",
-            hz - half_len, hz + half_len
+            hz - half_len,
+            hz + half_len
         );
         for (i, dz) in [-half_len + 0.01, half_len - 0.01].iter().enumerate() {
             b += &format!(
                 "    <geom name=\"{n}/door_handle_post{i}\" type=\"box\" pos=\"{} {hy} {}\" size=\"{} 0.006 0.006\" class=\"{n}/handle\"/>\n",
-                -(t / 2.0 + so / 2.0), hz + dz, so / 2.0
+                -(t / 2.0 + so / 2.0),
+                hz + dz,
+                so / 2.0
             );
         }
         b += "  </body>\n";
@@ -211,19 +265,41 @@ impl CabinetParams {
         );
         let (bx, bz) = (box_d / 2.0, box_h / 2.0);
         let inner = |name: &str, pos: [f64; 3], half: [f64; 3]| {
-            format!("    <geom name=\"{n}/{name}\" type=\"box\" pos=\"{}\" size=\"{}\"/>\n", fmt3(pos), fmt3(half))
+            format!(
+                "    <geom name=\"{n}/{name}\" type=\"box\" pos=\"{}\" size=\"{}\"/>\n",
+                fmt3(pos),
+                fmt3(half)
+            )
         };
-        b += &inner("drawer_bottom", [0.0, 0.0, -bz + t / 4.0], [bx, box_w / 2.0, t / 4.0]);
-        b += &inner("drawer_side_left", [0.0, -box_w / 2.0 + t / 4.0, 0.0], [bx, t / 4.0, bz]);
-        b += &inner("drawer_side_right", [0.0, box_w / 2.0 - t / 4.0, 0.0], [bx, t / 4.0, bz]);
-        b += &inner("drawer_back", [bx - t / 4.0, 0.0, 0.0], [t / 4.0, box_w / 2.0, bz]);
+        b += &inner(
+            "drawer_bottom",
+            [0.0, 0.0, -bz + t / 4.0],
+            [bx, box_w / 2.0, t / 4.0],
+        );
+        b += &inner(
+            "drawer_side_left",
+            [0.0, -box_w / 2.0 + t / 4.0, 0.0],
+            [bx, t / 4.0, bz],
+        );
+        b += &inner(
+            "drawer_side_right",
+            [0.0, box_w / 2.0 - t / 4.0, 0.0],
+            [bx, t / 4.0, bz],
+        );
+        b += &inner(
+            "drawer_back",
+            [bx - t / 4.0, 0.0, 0.0],
+            [t / 4.0, box_w / 2.0, bz],
+        );
         // Front panel flush with the door, covering the compartment opening.
         let fz = (h - t - 0.002 + divider_z + t / 2.0 + 0.002) / 2.0 - centre[2];
         let fh = (h - t - 0.002) - (divider_z + t / 2.0 + 0.002);
         let fx = -bx - t / 2.0;
         b += &format!(
             "    <geom name=\"{n}/drawer_front\" type=\"box\" pos=\"{fx} 0 {fz}\" size=\"{} {} {}\" class=\"{n}/front\"/>\n",
-            t / 2.0, hw - 0.002, fh / 2.0
+            t / 2.0,
+            hw - 0.002,
+            fh / 2.0
         );
         let hx = fx - t / 2.0 - so;
         let half_len = 0.09;
@@ -234,7 +310,8 @@ impl CabinetParams {
         for (i, dy) in [-half_len + 0.01, half_len - 0.01].iter().enumerate() {
             b += &format!(
                 "    <geom name=\"{n}/drawer_handle_post{i}\" type=\"box\" pos=\"{} {dy} {fz}\" size=\"{} 0.006 0.006\" class=\"{n}/handle\"/>\n",
-                fx - t / 2.0 - so / 2.0, so / 2.0
+                fx - t / 2.0 - so / 2.0,
+                so / 2.0
             );
         }
         b += "  </body>\n</body>\n";

@@ -31,7 +31,10 @@ impl Pose {
 
     /// MuJoCo `pos` attribute text.
     pub fn pos_attr(&self) -> String {
-        format!("{:.17} {:.17} {:.17}", self.position_m[0], self.position_m[1], self.position_m[2])
+        format!(
+            "{:.17} {:.17} {:.17}",
+            self.position_m[0], self.position_m[1], self.position_m[2]
+        )
     }
 }
 

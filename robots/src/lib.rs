@@ -15,7 +15,9 @@ pub mod sawyer {
 
     /// Path of the MJCF file in the source tree (for users who want to open it).
     pub fn mjcf_path() -> PathBuf {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("sawyer").join("sawyer.xml")
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("sawyer")
+            .join("sawyer.xml")
     }
 
     /// Names of the seven arm joints, base to wrist.
@@ -24,8 +26,10 @@ pub mod sawyer {
     ];
 
     /// Names of the two gripper finger joints (opening of each finger [m], 0 = closed).
-    pub const FINGER_JOINTS: [&str; 2] =
-        ["right_gripper_l_finger_joint", "right_gripper_r_finger_joint"];
+    pub const FINGER_JOINTS: [&str; 2] = [
+        "right_gripper_l_finger_joint",
+        "right_gripper_r_finger_joint",
+    ];
 
     /// Name of the grasp site between the finger pads (the controller's end-effector frame).
     pub const GRASP_SITE: &str = "grasp_site";

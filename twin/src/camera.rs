@@ -30,7 +30,12 @@ impl CameraRays {
                 dirs.push([x / n, y / n, -1.0 / n]);
             }
         }
-        CameraRays { width: w, height: h, dirs_cam: dirs, cutoff_m: c.max_depth_m * max_inv * 1.001 }
+        CameraRays {
+            width: w,
+            height: h,
+            dirs_cam: dirs,
+            cutoff_m: c.max_depth_m * max_inv * 1.001,
+        }
     }
 
     /// Depth along the optical axis for a hit at ray distance `dist` on pixel `i`.

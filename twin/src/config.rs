@@ -165,7 +165,10 @@ pub struct TaskConfig {
 
 impl Default for TaskConfig {
     fn default() -> Self {
-        TaskConfig { part: "door".into(), initial_opening: 0.0 }
+        TaskConfig {
+            part: "door".into(),
+            initial_opening: 0.0,
+        }
     }
 }
 
@@ -187,7 +190,13 @@ pub struct ObservationConfig {
 
 impl Default for ObservationConfig {
     fn default() -> Self {
-        ObservationConfig { num_points: 2048, include_robot: false, include_background: false, seed: 0, noise: DepthNoiseConfig::default() }
+        ObservationConfig {
+            num_points: 2048,
+            include_robot: false,
+            include_background: false,
+            seed: 0,
+            noise: DepthNoiseConfig::default(),
+        }
     }
 }
 
@@ -210,7 +219,12 @@ pub struct DepthNoiseConfig {
 impl Default for DepthNoiseConfig {
     fn default() -> Self {
         // D435: RMS error under 2 % at 2 m (datasheet); σ(2 m) = 0.001 + 0.0025·4 = 11 mm ≈ 0.55 %.
-        DepthNoiseConfig { enabled: false, sigma_base_m: 0.001, sigma_quadratic_per_m: 0.0025, dropout_probability: 0.02 }
+        DepthNoiseConfig {
+            enabled: false,
+            sigma_base_m: 0.001,
+            sigma_quadratic_per_m: 0.0025,
+            dropout_probability: 0.02,
+        }
     }
 }
 
@@ -226,33 +240,52 @@ pub struct RobotConfig {
 
 impl Default for RobotConfig {
     fn default() -> Self {
-        RobotConfig { initial_pose: "neutral".into(), initial_gripper_opening_m: 0.020833 }
+        RobotConfig {
+            initial_pose: "neutral".into(),
+            initial_gripper_opening_m: 0.020833,
+        }
     }
 }
 
 fn positive(field: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 { Ok(()) } else { Err(TwinError::config(field, v, "must be a positive finite number")) }
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(TwinError::config(
+            field,
+            v,
+            "must be a positive finite number",
+        ))
+    }
 }
 
 fn finite3(field: &str, v: [f64; 3]) -> Result<()> {
     match v.iter().position(|x| !x.is_finite()) {
         None => Ok(()),
-        Some(i) => Err(TwinError::config(format!("{field}[{i}]"), v[i], "must be finite")),
+        Some(i) => Err(TwinError::config(
+            format!("{field}[{i}]"),
+            v[i],
+            "must be finite",
+        )),
     }
 }
 
 impl SceneConfig {
     /// Read a TOML file; unknown keys and bad values are errors naming the field.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| TwinError::ConfigFile { path: path.display().to_string(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| TwinError::ConfigFile {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
         Self::from_toml_str(&text, &path.display().to_string())
     }
 
     /// Parse TOML text (`source` names it in errors) and validate.
     pub fn from_toml_str(text: &str, source: &str) -> Result<Self> {
-        let cfg: SceneConfig =
-            toml::from_str(text).map_err(|e| TwinError::ConfigFile { path: source.to_string(), message: e.to_string() })?;
+        let cfg: SceneConfig = toml::from_str(text).map_err(|e| TwinError::ConfigFile {
+            path: source.to_string(),
+            message: e.to_string(),
+        })?;
         cfg.validate()?;
         Ok(cfg)
     }
@@ -267,73 +300,148 @@ impl SceneConfig {
         let p = &self.physics;
         positive("physics.timestep_s", p.timestep_s)?;
         if p.timestep_s > 0.01 {
-            return Err(TwinError::config("physics.timestep_s", p.timestep_s, "above 0.01 s the gripper contacts are not resolved"));
+            return Err(TwinError::config(
+                "physics.timestep_s",
+                p.timestep_s,
+                "above 0.01 s the gripper contacts are not resolved",
+            ));
         }
         if !["implicitfast", "implicit", "euler", "rk4"].contains(&p.integrator.as_str()) {
-            return Err(TwinError::config("physics.integrator", &p.integrator, "expected implicitfast, implicit, euler or rk4"));
+            return Err(TwinError::config(
+                "physics.integrator",
+                &p.integrator,
+                "expected implicitfast, implicit, euler or rk4",
+            ));
         }
         if !["elliptic", "pyramidal"].contains(&p.cone.as_str()) {
-            return Err(TwinError::config("physics.cone", &p.cone, "expected elliptic or pyramidal"));
+            return Err(TwinError::config(
+                "physics.cone",
+                &p.cone,
+                "expected elliptic or pyramidal",
+            ));
         }
         if p.solver_iterations == 0 {
-            return Err(TwinError::config("physics.solver_iterations", 0, "must be at least 1"));
+            return Err(TwinError::config(
+                "physics.solver_iterations",
+                0,
+                "must be at least 1",
+            ));
         }
         positive("physics.solver_tolerance", p.solver_tolerance)?;
         if !(p.impratio.is_finite() && p.impratio >= 1.0) {
-            return Err(TwinError::config("physics.impratio", p.impratio, "must be finite and at least 1"));
+            return Err(TwinError::config(
+                "physics.impratio",
+                p.impratio,
+                "must be finite and at least 1",
+            ));
         }
         let c = &self.camera;
         if c.name.is_empty() {
-            return Err(TwinError::config("camera.name", "\"\"", "must not be empty"));
+            return Err(TwinError::config(
+                "camera.name",
+                "\"\"",
+                "must not be empty",
+            ));
         }
-        for (f, v) in [("camera.width_px", c.width_px), ("camera.height_px", c.height_px)] {
+        for (f, v) in [
+            ("camera.width_px", c.width_px),
+            ("camera.height_px", c.height_px),
+        ] {
             if v == 0 || v > 4096 {
                 return Err(TwinError::config(f, v, "must be between 1 and 4096"));
             }
         }
         positive("camera.fx_px", c.fx_px)?;
         positive("camera.fy_px", c.fy_px)?;
-        for (f, v, lim) in [("camera.cx_px", c.cx_px, c.width_px), ("camera.cy_px", c.cy_px, c.height_px)] {
+        for (f, v, lim) in [
+            ("camera.cx_px", c.cx_px, c.width_px),
+            ("camera.cy_px", c.cy_px, c.height_px),
+        ] {
             if !v.is_finite() || v < 0.0 || v > lim as f64 {
-                return Err(TwinError::config(f, v, format!("must lie inside the image (0 … {lim})")));
+                return Err(TwinError::config(
+                    f,
+                    v,
+                    format!("must lie inside the image (0 … {lim})"),
+                ));
             }
         }
         finite3("camera.position_m", c.position_m)?;
         finite3("camera.look_at_m", c.look_at_m)?;
-        let d: f64 = (0..3).map(|i| (c.look_at_m[i] - c.position_m[i]).powi(2)).sum::<f64>().sqrt();
+        let d: f64 = (0..3)
+            .map(|i| (c.look_at_m[i] - c.position_m[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
         if d < 1e-6 {
-            return Err(TwinError::config("camera.look_at_m", format!("{:?}", c.look_at_m), "coincides with camera.position_m"));
+            return Err(TwinError::config(
+                "camera.look_at_m",
+                format!("{:?}", c.look_at_m),
+                "coincides with camera.position_m",
+            ));
         }
-        let horiz = ((c.look_at_m[0] - c.position_m[0]).powi(2) + (c.look_at_m[1] - c.position_m[1]).powi(2)).sqrt();
+        let horiz = ((c.look_at_m[0] - c.position_m[0]).powi(2)
+            + (c.look_at_m[1] - c.position_m[1]).powi(2))
+        .sqrt();
         if horiz < 1e-6 * d {
-            return Err(TwinError::config("camera.look_at_m", format!("{:?}", c.look_at_m), "optical axis is vertical; the camera's up direction is undefined"));
+            return Err(TwinError::config(
+                "camera.look_at_m",
+                format!("{:?}", c.look_at_m),
+                "optical axis is vertical; the camera's up direction is undefined",
+            ));
         }
         positive("camera.min_depth_m", c.min_depth_m)?;
         positive("camera.max_depth_m", c.max_depth_m)?;
         if c.min_depth_m >= c.max_depth_m {
-            return Err(TwinError::config("camera.min_depth_m", c.min_depth_m, "must be below camera.max_depth_m"));
+            return Err(TwinError::config(
+                "camera.min_depth_m",
+                c.min_depth_m,
+                "must be below camera.max_depth_m",
+            ));
         }
         if let ObjectConfig::Cabinet(params) = &self.object {
-            params.validate().map_err(|e| TwinError::config(format!("object.{}", e.field), e.value, e.reason))?;
+            params
+                .validate()
+                .map_err(|e| TwinError::config(format!("object.{}", e.field), e.value, e.reason))?;
         }
         if !(0.0..=1.0).contains(&self.task.initial_opening) {
-            return Err(TwinError::config("task.initial_opening", self.task.initial_opening, "must be within 0 … 1"));
+            return Err(TwinError::config(
+                "task.initial_opening",
+                self.task.initial_opening,
+                "must be within 0 … 1",
+            ));
         }
         let o = &self.observation;
         if o.num_points == 0 {
-            return Err(TwinError::config("observation.num_points", 0, "must be at least 1"));
+            return Err(TwinError::config(
+                "observation.num_points",
+                0,
+                "must be at least 1",
+            ));
         }
         let n = &o.noise;
-        for (f, v) in [("observation.noise.sigma_base_m", n.sigma_base_m), ("observation.noise.sigma_quadratic_per_m", n.sigma_quadratic_per_m)] {
+        for (f, v) in [
+            ("observation.noise.sigma_base_m", n.sigma_base_m),
+            (
+                "observation.noise.sigma_quadratic_per_m",
+                n.sigma_quadratic_per_m,
+            ),
+        ] {
             if !v.is_finite() || v < 0.0 {
                 return Err(TwinError::config(f, v, "must be finite and not negative"));
             }
         }
         if !(0.0..1.0).contains(&n.dropout_probability) {
-            return Err(TwinError::config("observation.noise.dropout_probability", n.dropout_probability, "must be within [0, 1)"));
+            return Err(TwinError::config(
+                "observation.noise.dropout_probability",
+                n.dropout_probability,
+                "must be within [0, 1)",
+            ));
         }
         if !(0.0..=0.020833).contains(&self.robot.initial_gripper_opening_m) {
-            return Err(TwinError::config("robot.initial_gripper_opening_m", self.robot.initial_gripper_opening_m, "must be within 0 … 0.020833 m"));
+            return Err(TwinError::config(
+                "robot.initial_gripper_opening_m",
+                self.robot.initial_gripper_opening_m,
+                "must be within 0 … 0.020833 m",
+            ));
         }
         Ok(())
     }

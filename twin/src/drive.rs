@@ -2,7 +2,9 @@
 //! (MuJoCo `actuatorgravcomp`), and on top of it one of three command modes.
 //!
 //! * position: τ = Kp (q* − q) + Kd (q̇* − q̇) + τ_ff
-//! * velocity: τ = Kv (q̇* − q̇) + τ_ff
+//! * velocity: τ = Kp (q_ref − q) + Kv (q̇* − q̇) + τ_ff, with q_ref integrating q̇* from the
+//!   position at which velocity mode was entered (as a firmware velocity mode built on the position
+//!   servo does: no steady-state velocity error against joint damping and friction)
 //! * torque:   τ = τ*
 //!
 //! τ is clamped to the joint's effort limit (MuJoCo additionally clamps τ + gravity compensation to
@@ -39,14 +41,27 @@ impl Default for DriveGains {
     }
 }
 
-/// Torque [N·m] the firmware applies for `cmd` at state (q, q̇), before clamping.
-pub fn servo_torque(gains: &DriveGains, cmd: &JointCommand<ARM_DOF>, q: &[f64], qd: &[f64], out: &mut [f64; ARM_DOF]) {
+/// Torque [N·m] the firmware applies for `cmd` at state (q, q̇), before clamping. In velocity mode
+/// `cmd.position_rad` must hold the integrated reference q_ref (the twin maintains it).
+pub fn servo_torque(
+    gains: &DriveGains,
+    cmd: &JointCommand<ARM_DOF>,
+    q: &[f64],
+    qd: &[f64],
+    out: &mut [f64; ARM_DOF],
+) {
     for i in 0..ARM_DOF {
         out[i] = match cmd.mode {
             CommandMode::Position => {
-                gains.kp[i] * (cmd.position_rad[i] - q[i]) + gains.kd[i] * (cmd.velocity_rad_s[i] - qd[i]) + cmd.effort_nm[i]
+                gains.kp[i] * (cmd.position_rad[i] - q[i])
+                    + gains.kd[i] * (cmd.velocity_rad_s[i] - qd[i])
+                    + cmd.effort_nm[i]
             }
-            CommandMode::Velocity => gains.kv[i] * (cmd.velocity_rad_s[i] - qd[i]) + cmd.effort_nm[i],
+            CommandMode::Velocity => {
+                gains.kp[i] * (cmd.position_rad[i] - q[i])
+                    + gains.kv[i] * (cmd.velocity_rad_s[i] - qd[i])
+                    + cmd.effort_nm[i]
+            }
             CommandMode::Torque => cmd.effort_nm[i],
         };
     }

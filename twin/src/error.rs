@@ -63,7 +63,9 @@ pub enum TwinError {
     },
     /// MuJoCo raised a warning (instability, full buffers, bad values). The simulation is stopped
     /// instead of silently reset.
-    #[error("simulation fault at t = {time_s:.4} s: MuJoCo warning {warning} (info {info}); state is no longer valid")]
+    #[error(
+        "simulation fault at t = {time_s:.4} s: MuJoCo warning {warning} (info {info}); state is no longer valid"
+    )]
     Simulation {
         /// Simulated time.
         time_s: f64,
@@ -100,7 +102,15 @@ pub type Result<T> = std::result::Result<T, TwinError>;
 
 impl TwinError {
     /// Shorthand for a configuration error.
-    pub fn config(field: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> Self {
-        TwinError::Config { field: field.into(), value: value.to_string(), reason: reason.into() }
+    pub fn config(
+        field: impl Into<String>,
+        value: impl ToString,
+        reason: impl Into<String>,
+    ) -> Self {
+        TwinError::Config {
+            field: field.into(),
+            value: value.to_string(),
+            reason: reason.into(),
+        }
     }
 }

@@ -41,17 +41,29 @@ pub struct Labels {
 pub fn check_finite(what: &str, points: &[[f64; 3]]) -> Result<()> {
     for (i, p) in points.iter().enumerate() {
         if let Some(c) = p.iter().position(|x| !x.is_finite()) {
-            return Err(TwinError::NotFinite { what: format!("{what} (point {i}, coordinate {c})"), index: i, value: p[c] });
+            return Err(TwinError::NotFinite {
+                what: format!("{what} (point {i}, coordinate {c})"),
+                index: i,
+                value: p[c],
+            });
         }
     }
     Ok(())
 }
 
 /// Compute the labels of `points`; `mask[i]` marks points on the part.
-pub fn compute_labels(axis: &ArticulationAxis, points: &[[f64; 3]], mask: &[bool]) -> Result<Labels> {
+pub fn compute_labels(
+    axis: &ArticulationAxis,
+    points: &[[f64; 3]],
+    mask: &[bool],
+) -> Result<Labels> {
     check_finite("point cloud", points)?;
     if mask.len() != points.len() {
-        return Err(TwinError::config("mask", mask.len(), format!("must have one entry per point ({})", points.len())));
+        return Err(TwinError::config(
+            "mask",
+            mask.len(),
+            format!("must have one entry per point ({})", points.len()),
+        ));
     }
     let w = Vector3::from(axis.axis).normalize();
     let v = Vector3::from(axis.origin);

@@ -27,7 +27,7 @@ pub struct DepthImage {
     /// Height [px].
     pub height: usize,
     /// Depth along the optical axis [m], row-major; 0 where there is no valid return.
-    pub depth_m: Vec<f32>,
+    pub depth_m: Vec<f64>,
     /// Segment id per pixel (see [`Segment::id`]); 255 where there is no return.
     pub segment: Vec<u8>,
     /// Geom hit per pixel (None: no return).
@@ -105,7 +105,7 @@ pub fn farthest_point_sampling(points: &[[f64; 3]], n: usize, start: usize) -> V
     chosen
 }
 
-fn apply_noise(depth: &mut [f32], noise: &DepthNoiseConfig, rng: &mut ChaCha8Rng) {
+fn apply_noise(depth: &mut [f64], noise: &DepthNoiseConfig, rng: &mut ChaCha8Rng) {
     let std_normal = Normal::new(0.0, 1.0).expect("unit normal");
     for z in depth.iter_mut() {
         if *z <= 0.0 {
@@ -115,9 +115,8 @@ fn apply_noise(depth: &mut [f32], noise: &DepthNoiseConfig, rng: &mut ChaCha8Rng
             *z = 0.0;
             continue;
         }
-        let zf = *z as f64;
-        let sigma = noise.sigma_base_m + noise.sigma_quadratic_per_m * zf * zf;
-        *z = (zf + sigma * std_normal.sample(rng)).max(0.0) as f32;
+        let sigma = noise.sigma_base_m + noise.sigma_quadratic_per_m * *z * *z;
+        *z = (*z + sigma * std_normal.sample(rng)).max(0.0);
     }
 }
 
@@ -128,7 +127,12 @@ impl Twin {
         let p = &self.parts()[k];
         let a = self.data().xaxis()[p.joint_id];
         let o = self.data().xanchor()[p.joint_id];
-        ArticulationAxis { joint_type: p.joint_type, axis: a, origin: o, opening_sign: if p.open >= p.closed { 1.0 } else { -1.0 } }
+        ArticulationAxis {
+            joint_type: p.joint_type,
+            axis: a,
+            origin: o,
+            opening_sign: if p.open >= p.closed { 1.0 } else { -1.0 },
+        }
     }
 
     /// Cast one ray per pixel and return depth and segmentation (no noise).
@@ -145,10 +149,12 @@ impl Twin {
         let mut groups = [0u8; mjNGROUP as usize];
         groups[..3].fill(1);
         let pnt = [pos.x, pos.y, pos.z];
-        let (geoms, dists) = self.data_mut().multi_ray(&pnt, &dirs, Some(&groups), true, None, rays.cutoff_m, None);
+        let (geoms, dists) =
+            self.data_mut()
+                .multi_ray(&pnt, &dirs, Some(&groups), true, None, rays.cutoff_m, None);
         let cfg = &self.config().camera;
         let (zmin, zmax) = (cfg.min_depth_m, cfg.max_depth_m);
-        let mut depth_m = vec![0.0f32; dirs.len()];
+        let mut depth_m = vec![0.0f64; dirs.len()];
         let mut segment = vec![255u8; dirs.len()];
         let mut geom = vec![None; dirs.len()];
         for i in 0..dirs.len() {
@@ -157,13 +163,19 @@ impl Twin {
             {
                 let z = rays.depth_of(i, dists[i]);
                 if z >= zmin && z <= zmax {
-                    depth_m[i] = z as f32;
+                    depth_m[i] = z;
                     segment[i] = self.geom_segments()[g].id();
                     geom[i] = Some(g);
                 }
             }
         }
-        DepthImage { width: rays.width, height: rays.height, depth_m, segment, geom }
+        DepthImage {
+            width: rays.width,
+            height: rays.height,
+            depth_m,
+            segment,
+            geom,
+        }
     }
 
     /// Render, back-project, filter, sample and label one observation.
@@ -179,7 +191,8 @@ impl Twin {
         let mut depth = self.render_depth(rays);
         let t1 = Instant::now();
         let cfg = self.config().observation.clone();
-        let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ (self.data().time().to_bits().rotate_left(17)));
+        let mut rng =
+            ChaCha8Rng::seed_from_u64(cfg.seed ^ (self.data().time().to_bits().rotate_left(17)));
         if cfg.noise.enabled {
             apply_noise(&mut depth.depth_m, &cfg.noise, &mut rng);
             for i in 0..depth.depth_m.len() {
@@ -205,7 +218,7 @@ impl Twin {
             }
             let d = rays.dirs_cam[i];
             // Distance along the unit ray from the (possibly noisy) axial depth.
-            let dist = depth.depth_m[i] as f64 / -d[2];
+            let dist = depth.depth_m[i] / -d[2];
             let w = rot * Vector3::new(d[0], d[1], d[2]);
             let p = cam_pos + w * dist;
             points.push([p.x, p.y, p.z]);
@@ -213,13 +226,20 @@ impl Twin {
         }
         let t2 = Instant::now();
         let candidates = points.len();
-        let start = if candidates > 0 { rng.random_range(0..candidates) } else { 0 };
+        let start = if candidates > 0 {
+            rng.random_range(0..candidates)
+        } else {
+            0
+        };
         let idx = farthest_point_sampling(&points, cfg.num_points, start);
         let points: Vec<[f64; 3]> = idx.iter().map(|&i| points[i]).collect();
         let segments: Vec<Segment> = idx.iter().map(|&i| segments[i]).collect();
         let t3 = Instant::now();
         let target = self.target_part();
-        let mask: Vec<bool> = segments.iter().map(|s| *s == Segment::Part(target)).collect();
+        let mask: Vec<bool> = segments
+            .iter()
+            .map(|s| *s == Segment::Part(target))
+            .collect();
         let axis = self.articulation_axis(target);
         let labels = compute_labels(&axis, &points, &mask)?;
         let t4 = Instant::now();

@@ -10,7 +10,6 @@ use crate::config::{MjcfObjectConfig, ObjectConfig, SceneConfig};
 use crate::error::{Result, TwinError};
 use crate::xml::{escape, section_children};
 
-
 /// The assembled scene.
 #[derive(Debug, Clone)]
 pub struct AssembledScene {
@@ -37,22 +36,44 @@ pub fn camera_axes(position: [f64; 3], look_at: [f64; 3]) -> ([f64; 3], [f64; 3]
 /// Load an object from a user's MJCF file: its sections, with asset paths made absolute.
 fn load_mjcf_object(cfg: &MjcfObjectConfig) -> Result<(ObjectModel, String)> {
     let path_s = cfg.path.display().to_string();
-    let text = std::fs::read_to_string(&cfg.path).map_err(|e| TwinError::Mjcf { source_name: path_s.clone(), message: format!("cannot read: {e}") })?;
-    let doc = Document::parse(&text).map_err(|e| TwinError::Mjcf { source_name: path_s.clone(), message: format!("XML parse error: {e}") })?;
+    let text = std::fs::read_to_string(&cfg.path).map_err(|e| TwinError::Mjcf {
+        source_name: path_s.clone(),
+        message: format!("cannot read: {e}"),
+    })?;
+    let doc = Document::parse(&text).map_err(|e| TwinError::Mjcf {
+        source_name: path_s.clone(),
+        message: format!("XML parse error: {e}"),
+    })?;
     let root = doc.root_element();
     if !root.has_tag_name("mujoco") {
-        return Err(TwinError::Mjcf { source_name: path_s, message: format!("root element is <{}>, expected <mujoco>", root.tag_name().name()) });
+        return Err(TwinError::Mjcf {
+            source_name: path_s,
+            message: format!(
+                "root element is <{}>, expected <mujoco>",
+                root.tag_name().name()
+            ),
+        });
     }
     let compiler = root.children().find(|n| n.has_tag_name("compiler"));
-    let angle = compiler.and_then(|c| c.attribute("angle")).unwrap_or("degree");
+    let angle = compiler
+        .and_then(|c| c.attribute("angle"))
+        .unwrap_or("degree");
     if angle != "radian" {
         return Err(TwinError::Mjcf {
             source_name: path_s,
             message: "the scene is assembled in radians: declare <compiler angle=\"radian\"/> in the object file (angles found in degrees)".into(),
         });
     }
-    let base_dir = cfg.path.parent().map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("."));
-    let dir_attr = |a: &str| compiler.and_then(|c| c.attribute(a)).map(|d| base_dir.join(d));
+    let base_dir = cfg
+        .path
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("."));
+    let dir_attr = |a: &str| {
+        compiler
+            .and_then(|c| c.attribute(a))
+            .map(|d| base_dir.join(d))
+    };
     let assetdir = dir_attr("assetdir").unwrap_or_else(|| base_dir.clone());
     let meshdir = dir_attr("meshdir").unwrap_or_else(|| assetdir.clone());
     let texturedir = dir_attr("texturedir").unwrap_or_else(|| assetdir.clone());
@@ -66,7 +87,11 @@ fn load_mjcf_object(cfg: &MjcfObjectConfig) -> Result<(ObjectModel, String)> {
             _ => &assetdir,
         };
         let p = Path::new(value);
-        Some(if p.is_absolute() { value.to_string() } else { dir.join(p).display().to_string() })
+        Some(if p.is_absolute() {
+            value.to_string()
+        } else {
+            dir.join(p).display().to_string()
+        })
     };
     if root.children().any(|n| n.has_tag_name("keyframe")) {
         return Err(TwinError::Mjcf { source_name: path_s, message: "<keyframe> sections cannot be merged into a scene (its qpos size changes); remove it".into() });
@@ -105,13 +130,19 @@ fn load_mjcf_object(cfg: &MjcfObjectConfig) -> Result<(ObjectModel, String)> {
 pub fn assemble(cfg: &SceneConfig) -> Result<AssembledScene> {
     cfg.validate()?;
     let robot_text = flowbot_robots::sawyer::MJCF;
-    let robot_doc = Document::parse(robot_text)
-        .map_err(|e| TwinError::Mjcf { source_name: "robots/sawyer/sawyer.xml".into(), message: format!("XML parse error: {e}") })?;
+    let robot_doc = Document::parse(robot_text).map_err(|e| TwinError::Mjcf {
+        source_name: "robots/sawyer/sawyer.xml".into(),
+        message: format!("XML parse error: {e}"),
+    })?;
     let rroot = robot_doc.root_element();
     let robot = |sec: &str| section_children(rroot, sec, &no_rewrite);
 
     let (object, object_extra) = match &cfg.object {
-        ObjectConfig::Cabinet(p) => (p.build().map_err(|e| TwinError::config(format!("object.{}", e.field), e.value, e.reason))?, String::new()),
+        ObjectConfig::Cabinet(p) => (
+            p.build()
+                .map_err(|e| TwinError::config(format!("object.{}", e.field), e.value, e.reason))?,
+            String::new(),
+        ),
         ObjectConfig::Mjcf(m) => load_mjcf_object(m)?,
     };
     let p = &cfg.physics;
@@ -154,7 +185,11 @@ pub fn assemble(cfg: &SceneConfig) -> Result<AssembledScene> {
     x += "  </worldbody>\n";
     for sec in ["contact", "equality", "tendon", "actuator", "sensor"] {
         let r = robot(sec);
-        let o = if sec == "contact" { object.contact_xml.clone() } else { String::new() };
+        let o = if sec == "contact" {
+            object.contact_xml.clone()
+        } else {
+            String::new()
+        };
         if !(r.trim().is_empty() && o.trim().is_empty()) {
             x += &format!("  <{sec}>\n{r}{o}  </{sec}>\n");
         }

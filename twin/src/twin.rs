@@ -1,6 +1,8 @@
 //! The MuJoCo twin: compiled scene, firmware-style drives, parts, and the plant interface.
 
-use flowbot_controller::{CommandMode, JointCommand, JointState, Plant, PlantStatus, RobotDescription};
+use flowbot_controller::{
+    CommandMode, JointCommand, JointState, Plant, PlantStatus, RobotDescription,
+};
 use flowbot_objects::{JointType, ObjectModel};
 use mujoco_rs::mujoco_c::{mjtDisableBit, mjtJoint, mjtWarning};
 use mujoco_rs::prelude::*;
@@ -12,8 +14,15 @@ use crate::error::{Result, TwinError};
 use crate::scene::{AssembledScene, assemble};
 
 /// MuJoCo warning names, index-aligned with `mjtWarning`.
-pub const WARNING_NAMES: [&str; 7] =
-    ["mjWARN_INERTIA", "mjWARN_CONTACTFULL", "mjWARN_CNSTRFULL", "mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC", "mjWARN_BADCTRL"];
+pub const WARNING_NAMES: [&str; 7] = [
+    "mjWARN_INERTIA",
+    "mjWARN_CONTACTFULL",
+    "mjWARN_CNSTRFULL",
+    "mjWARN_BADQPOS",
+    "mjWARN_BADQVEL",
+    "mjWARN_BADQACC",
+    "mjWARN_BADCTRL",
+];
 
 /// Segmentation label of a geom (and of the points that hit it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
@@ -82,9 +91,17 @@ pub struct Twin {
     warnings_seen: [i32; 7],
     fault: Option<String>,
     torque: [f64; ARM_DOF],
+    /// Velocity-mode position reference (None outside velocity mode).
+    velocity_ref: Option<[f64; ARM_DOF]>,
 }
 
-fn lookup(model: &MjModel, kind: MjtObjBase, kind_name: &'static str, name: &str, context: &str) -> Result<usize> {
+fn lookup(
+    model: &MjModel,
+    kind: MjtObjBase,
+    kind_name: &'static str,
+    name: &str,
+    context: &str,
+) -> Result<usize> {
     model.name_to_id(kind, name).ok_or_else(|| {
         let n = match kind_name {
             "joint" => model.ffi().njnt as usize,
@@ -94,9 +111,17 @@ fn lookup(model: &MjModel, kind: MjtObjBase, kind_name: &'static str, name: &str
             "actuator" => model.ffi().nu as usize,
             _ => 0,
         };
-        let mut known: Vec<&str> = (0..n).filter_map(|i| model.id_to_name(kind, i)).filter(|s| !s.is_empty()).collect();
+        let mut known: Vec<&str> = (0..n)
+            .filter_map(|i| model.id_to_name(kind, i))
+            .filter(|s| !s.is_empty())
+            .collect();
         known.truncate(40);
-        TwinError::UnknownName { kind: kind_name, name: name.to_string(), context: context.to_string(), known: known.join(", ") }
+        TwinError::UnknownName {
+            kind: kind_name,
+            name: name.to_string(),
+            context: context.to_string(),
+            known: known.join(", "),
+        }
     })
 }
 
@@ -108,10 +133,17 @@ impl Twin {
             ObjectConfig::Cabinet(p) => format!("robot + cabinet '{}'", p.name),
             ObjectConfig::Mjcf(m) => format!("robot + object from {}", m.path.display()),
         };
-        let mut model = MjModel::from_xml_string(&scene.xml).map_err(|e| TwinError::Compile { context, message: e.to_string() })?;
+        let mut model = MjModel::from_xml_string(&scene.xml).map_err(|e| TwinError::Compile {
+            context,
+            message: e.to_string(),
+        })?;
         // Never let MuJoCo silently reset a diverged state: warnings become errors in `step`.
         model.opt_mut().disableflags |= mjtDisableBit::mjDSBL_AUTORESET as i32;
-        let robot = RobotDescription::from_mjcf(flowbot_robots::sawyer::MJCF, "robots/sawyer/sawyer.xml", "sawyer")?;
+        let robot = RobotDescription::from_mjcf(
+            flowbot_robots::sawyer::MJCF,
+            "robots/sawyer/sawyer.xml",
+            "sawyer",
+        )?;
 
         let ctx = "the assembled scene";
         let mut arm_qpos = [0; ARM_DOF];
@@ -121,18 +153,60 @@ impl Twin {
             let j = lookup(&model, MjtObjBase::mjOBJ_JOINT, "joint", name, ctx)?;
             arm_qpos[i] = model.jnt_qposadr()[j] as usize;
             arm_dof[i] = model.jnt_dofadr()[j] as usize;
-            arm_act[i] = lookup(&model, MjtObjBase::mjOBJ_ACTUATOR, "actuator", &format!("{name}_motor"), ctx)?;
+            arm_act[i] = lookup(
+                &model,
+                MjtObjBase::mjOBJ_ACTUATOR,
+                "actuator",
+                &format!("{name}_motor"),
+                ctx,
+            )?;
         }
-        let gripper_act = lookup(&model, MjtObjBase::mjOBJ_ACTUATOR, "actuator", flowbot_robots::sawyer::GRIPPER_ACTUATOR, ctx)?;
-        let lf = lookup(&model, MjtObjBase::mjOBJ_JOINT, "joint", flowbot_robots::sawyer::FINGER_JOINTS[0], ctx)?;
+        let gripper_act = lookup(
+            &model,
+            MjtObjBase::mjOBJ_ACTUATOR,
+            "actuator",
+            flowbot_robots::sawyer::GRIPPER_ACTUATOR,
+            ctx,
+        )?;
+        let lf = lookup(
+            &model,
+            MjtObjBase::mjOBJ_JOINT,
+            "joint",
+            flowbot_robots::sawyer::FINGER_JOINTS[0],
+            ctx,
+        )?;
         let finger_qpos = model.jnt_qposadr()[lf] as usize;
-        let robot_root = lookup(&model, MjtObjBase::mjOBJ_BODY, "body", flowbot_robots::sawyer::ROOT_BODY, ctx)?;
+        let robot_root = lookup(
+            &model,
+            MjtObjBase::mjOBJ_BODY,
+            "body",
+            flowbot_robots::sawyer::ROOT_BODY,
+            ctx,
+        )?;
         let object_ctx = format!("object '{}'", scene.object.name);
-        let object_root = lookup(&model, MjtObjBase::mjOBJ_BODY, "body", &scene.object.root_body, &object_ctx)?;
+        let object_root = lookup(
+            &model,
+            MjtObjBase::mjOBJ_BODY,
+            "body",
+            &scene.object.root_body,
+            &object_ctx,
+        )?;
         let mut parts = Vec::new();
         for spec in scene.object.parts.iter_mut() {
-            let body_id = lookup(&model, MjtObjBase::mjOBJ_BODY, "body", &spec.body, &object_ctx)?;
-            let joint_id = lookup(&model, MjtObjBase::mjOBJ_JOINT, "joint", &spec.joint, &object_ctx)?;
+            let body_id = lookup(
+                &model,
+                MjtObjBase::mjOBJ_BODY,
+                "body",
+                &spec.body,
+                &object_ctx,
+            )?;
+            let joint_id = lookup(
+                &model,
+                MjtObjBase::mjOBJ_JOINT,
+                "joint",
+                &spec.joint,
+                &object_ctx,
+            )?;
             let jt = model.jnt_type()[joint_id];
             let joint_type = match jt {
                 mjtJoint::mjJNT_HINGE => JointType::Revolute,
@@ -141,7 +215,9 @@ impl Twin {
                     return Err(TwinError::config(
                         format!("object part '{}' joint", spec.name),
                         &spec.joint,
-                        format!("is a {other:?} joint; only hinge and slide joints can be articulated"),
+                        format!(
+                            "is a {other:?} joint; only hinge and slide joints can be articulated"
+                        ),
                     ));
                 }
             };
@@ -168,13 +244,26 @@ impl Twin {
                 open: spec.open,
             });
         }
-        let target = parts.iter().position(|p| p.name == config.task.part).ok_or_else(|| TwinError::UnknownName {
-            kind: "part",
-            name: config.task.part.clone(),
-            context: format!("task.part of {object_ctx}"),
-            known: parts.iter().map(|p| p.name.clone()).collect::<Vec<_>>().join(", "),
-        })?;
-        let camera_id = lookup(&model, MjtObjBase::mjOBJ_CAMERA, "camera", &config.camera.name, "camera.name")?;
+        let target = parts
+            .iter()
+            .position(|p| p.name == config.task.part)
+            .ok_or_else(|| TwinError::UnknownName {
+                kind: "part",
+                name: config.task.part.clone(),
+                context: format!("task.part of {object_ctx}"),
+                known: parts
+                    .iter()
+                    .map(|p| p.name.clone())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })?;
+        let camera_id = lookup(
+            &model,
+            MjtObjBase::mjOBJ_CAMERA,
+            "camera",
+            &config.camera.name,
+            "camera.name",
+        )?;
 
         // Segmentation per geom: walk up the body tree.
         let parent = model.body_parentid().to_vec();
@@ -200,12 +289,14 @@ impl Twin {
         }
 
         let mut data = MjData::new(Box::new(model));
-        let pose = robot.pose(&config.robot.initial_pose).map_err(|_| TwinError::UnknownName {
-            kind: "pose",
-            name: config.robot.initial_pose.clone(),
-            context: "robot.initial_pose".into(),
-            known: robot.poses.keys().cloned().collect::<Vec<_>>().join(", "),
-        })?;
+        let pose = robot
+            .pose(&config.robot.initial_pose)
+            .map_err(|_| TwinError::UnknownName {
+                kind: "pose",
+                name: config.robot.initial_pose.clone(),
+                context: "robot.initial_pose".into(),
+                known: robot.poses.keys().cloned().collect::<Vec<_>>().join(", "),
+            })?;
         let mut q0 = [0.0; ARM_DOF];
         q0.copy_from_slice(pose);
         {
@@ -243,6 +334,7 @@ impl Twin {
             warnings_seen: [0; 7],
             fault: None,
             torque: [0.0; ARM_DOF],
+            velocity_ref: None,
         };
         twin.effort_nm.copy_from_slice(&twin.robot.limits.effort_nm);
         twin.apply_command();
@@ -296,6 +388,19 @@ impl Twin {
         &self.geom_segment
     }
 
+    /// Render observations from another MJCF camera of the scene (its pose; the intrinsics stay
+    /// those of `camera` in the config).
+    pub fn use_camera(&mut self, name: &str) -> Result<()> {
+        self.camera_id = lookup(
+            self.data.model(),
+            MjtObjBase::mjOBJ_CAMERA,
+            "camera",
+            name,
+            "the scene",
+        )?;
+        Ok(())
+    }
+
     /// Camera id of the configured depth camera.
     pub fn camera_id(&self) -> usize {
         self.camera_id
@@ -334,7 +439,13 @@ impl Twin {
 
     /// Joint id by name, with an error listing known joints.
     pub fn joint_id(&self, name: &str) -> Result<usize> {
-        lookup(self.data.model(), MjtObjBase::mjOBJ_JOINT, "joint", name, "the scene")
+        lookup(
+            self.data.model(),
+            MjtObjBase::mjOBJ_JOINT,
+            "joint",
+            name,
+            "the scene",
+        )
     }
 
     /// Position of a one-dof joint by name [rad] or [m].
@@ -346,7 +457,11 @@ impl Twin {
     /// Set a one-dof joint's position by name and recompute kinematics.
     pub fn set_joint_qpos(&mut self, name: &str, value: f64) -> Result<()> {
         if !value.is_finite() {
-            return Err(TwinError::InvalidCommand { field: format!("joint '{name}' position"), value, reason: "not finite".into() });
+            return Err(TwinError::InvalidCommand {
+                field: format!("joint '{name}' position"),
+                value,
+                reason: "not finite".into(),
+            });
         }
         let j = self.joint_id(name)?;
         let adr = self.data.model().jnt_qposadr()[j] as usize;
@@ -382,7 +497,11 @@ impl Twin {
     /// Set arm joint positions [rad] (teleport; zero velocity) and recompute kinematics.
     pub fn set_arm_qpos(&mut self, q: &[f64; ARM_DOF]) -> Result<()> {
         if let Some(i) = q.iter().position(|v| !v.is_finite()) {
-            return Err(TwinError::InvalidCommand { field: format!("arm position[{i}]"), value: q[i], reason: "not finite".into() });
+            return Err(TwinError::InvalidCommand {
+                field: format!("arm position[{i}]"),
+                value: q[i],
+                reason: "not finite".into(),
+            });
         }
         for i in 0..ARM_DOF {
             let a = self.arm_qpos[i];
@@ -395,30 +514,53 @@ impl Twin {
 
     /// World pose of a site by name.
     pub fn site_pose(&self, name: &str) -> Result<Isometry3<f64>> {
-        let id = lookup(self.data.model(), MjtObjBase::mjOBJ_SITE, "site", name, "the scene")?;
+        let id = lookup(
+            self.data.model(),
+            MjtObjBase::mjOBJ_SITE,
+            "site",
+            name,
+            "the scene",
+        )?;
         let p = self.data.site_xpos()[id];
         let m = self.data.site_xmat()[id];
         let r = Matrix3::new(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]);
         let rot = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
-        Ok(Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), rot))
+        Ok(Isometry3::from_parts(
+            Translation3::new(p[0], p[1], p[2]),
+            rot,
+        ))
     }
 
     /// World pose (position, rotation matrix) of the depth camera; the camera looks along −z.
     pub fn camera_pose(&self) -> (Vector3<f64>, Matrix3<f64>) {
         let p = self.data.cam_xpos()[self.camera_id];
         let m = self.data.cam_xmat()[self.camera_id];
-        (Vector3::new(p[0], p[1], p[2]), Matrix3::new(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]))
+        (
+            Vector3::new(p[0], p[1], p[2]),
+            Matrix3::new(m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8]),
+        )
     }
 
     /// Validate and latch a command; it is applied on every physics step until replaced.
     pub fn set_command(&mut self, cmd: &JointCommand<ARM_DOF>) -> Result<()> {
         if let Some((field, i, value)) = cmd.first_non_finite() {
-            let f = if field == "gripper_opening_m" { field.to_string() } else { format!("{field}[{i}]") };
-            return Err(TwinError::InvalidCommand { field: f, value, reason: "not finite".into() });
+            let f = if field == "gripper_opening_m" {
+                field.to_string()
+            } else {
+                format!("{field}[{i}]")
+            };
+            return Err(TwinError::InvalidCommand {
+                field: f,
+                value,
+                reason: "not finite".into(),
+            });
         }
         if cmd.mode == CommandMode::Position {
             for i in 0..ARM_DOF {
-                let (lo, hi) = (self.robot.limits.position_min_rad[i], self.robot.limits.position_max_rad[i]);
+                let (lo, hi) = (
+                    self.robot.limits.position_min_rad[i],
+                    self.robot.limits.position_max_rad[i],
+                );
                 if cmd.position_rad[i] < lo || cmd.position_rad[i] > hi {
                     return Err(TwinError::InvalidCommand {
                         field: format!("position_rad[{i}] ({})", self.robot.chain.joint_names()[i]),
@@ -448,12 +590,28 @@ impl Twin {
         let qa: [f64; ARM_DOF] = std::array::from_fn(|i| q[self.arm_qpos[i]]);
         let qda: [f64; ARM_DOF] = std::array::from_fn(|i| qd[self.arm_dof[i]]);
         let mut tau = [0.0; ARM_DOF];
-        servo_torque(&self.gains, &self.command, &qa, &qda, &mut tau);
+        let mut cmd = self.command;
+        if cmd.mode == CommandMode::Velocity {
+            let dt = self.data.model().opt().timestep;
+            let lim = &self.robot.limits;
+            let r = self.velocity_ref.get_or_insert(qa);
+            for i in 0..ARM_DOF {
+                r[i] = (r[i] + cmd.velocity_rad_s[i] * dt)
+                    .clamp(lim.position_min_rad[i], lim.position_max_rad[i]);
+            }
+            cmd.position_rad = *r;
+        } else {
+            self.velocity_ref = None;
+        }
+        servo_torque(&self.gains, &cmd, &qa, &qda, &mut tau);
         for (t, lim) in tau.iter_mut().zip(self.effort_nm) {
             *t = t.clamp(-lim, lim);
         }
         self.torque = tau;
-        let g = self.command.gripper_opening_m.clamp(0.0, flowbot_robots::sawyer::FINGER_TRAVEL_M);
+        let g = self
+            .command
+            .gripper_opening_m
+            .clamp(0.0, flowbot_robots::sawyer::FINGER_TRAVEL_M);
         let ctrl = self.data.ctrl_mut();
         for i in 0..ARM_DOF {
             ctrl[self.arm_act[i]] = tau[i];
@@ -465,7 +623,11 @@ impl Twin {
         let w = self.data.warning();
         for i in 0..mjtWarning::mjNWARNING as usize {
             if w[i].number > self.warnings_seen[i] {
-                let err = TwinError::Simulation { time_s: self.data.time(), warning: WARNING_NAMES[i], info: w[i].lastinfo };
+                let err = TwinError::Simulation {
+                    time_s: self.data.time(),
+                    warning: WARNING_NAMES[i],
+                    info: w[i].lastinfo,
+                };
                 self.warnings_seen[i] = w[i].number;
                 self.fault = Some(err.to_string());
                 return Err(err);
@@ -482,13 +644,20 @@ impl Twin {
     /// One physics step with the latched command. After a fault every call returns the fault.
     pub fn step(&mut self) -> Result<()> {
         if let Some(f) = &self.fault {
-            return Err(TwinError::Mjcf { source_name: "twin".into(), message: format!("simulation is faulted: {f}") });
+            return Err(TwinError::Mjcf {
+                source_name: "twin".into(),
+                message: format!("simulation is faulted: {f}"),
+            });
         }
         self.apply_command();
         self.data.step();
         self.check_warnings()?;
         if let Some(i) = self.data.qpos().iter().position(|v| !v.is_finite()) {
-            let err = TwinError::Simulation { time_s: self.data.time(), warning: "non-finite qpos", info: i as i32 };
+            let err = TwinError::Simulation {
+                time_s: self.data.time(),
+                warning: "non-finite qpos",
+                info: i as i32,
+            };
             self.fault = Some(err.to_string());
             return Err(err);
         }
@@ -530,8 +699,17 @@ impl Plant<ARM_DOF> for Twin {
     fn write(&mut self, command: &JointCommand<ARM_DOF>) -> PlantStatus {
         match self.set_command(command) {
             Ok(()) => PlantStatus::Ok,
-            Err(TwinError::InvalidCommand { field, value, reason }) => PlantStatus::CommandRejected { field, reason: format!("{value}: {reason}") },
-            Err(e) => PlantStatus::Fault { reason: e.to_string() },
+            Err(TwinError::InvalidCommand {
+                field,
+                value,
+                reason,
+            }) => PlantStatus::CommandRejected {
+                field,
+                reason: format!("{value}: {reason}"),
+            },
+            Err(e) => PlantStatus::Fault {
+                reason: e.to_string(),
+            },
         }
     }
 
@@ -539,7 +717,9 @@ impl Plant<ARM_DOF> for Twin {
         let n = (period_s / self.timestep_s()).round().max(1.0) as usize;
         match self.step_n(n) {
             Ok(()) => PlantStatus::Ok,
-            Err(e) => PlantStatus::Fault { reason: e.to_string() },
+            Err(e) => PlantStatus::Fault {
+                reason: e.to_string(),
+            },
         }
     }
 }

@@ -18,7 +18,12 @@ pub fn escape(s: &str) -> String {
 }
 
 /// Serialise `node` and its subtree. `rewrite(node, attr, value)` may return a replacement value.
-pub fn serialize(node: Node<'_, '_>, rewrite: &dyn Fn(Node<'_, '_>, &str, &str) -> Option<String>, indent: usize, out: &mut String) {
+pub fn serialize(
+    node: Node<'_, '_>,
+    rewrite: &dyn Fn(Node<'_, '_>, &str, &str) -> Option<String>,
+    indent: usize,
+    out: &mut String,
+) {
     if node.is_text() {
         let t = node.text().unwrap_or("").trim();
         if !t.is_empty() {
@@ -41,7 +46,10 @@ pub fn serialize(node: Node<'_, '_>, rewrite: &dyn Fn(Node<'_, '_>, &str, &str) 
         out.push_str(&escape(&v));
         out.push('"');
     }
-    let children: Vec<_> = node.children().filter(|c| c.is_element() || (c.is_text() && !c.text().unwrap_or("").trim().is_empty())).collect();
+    let children: Vec<_> = node
+        .children()
+        .filter(|c| c.is_element() || (c.is_text() && !c.text().unwrap_or("").trim().is_empty()))
+        .collect();
     if children.is_empty() {
         out.push_str("/>\n");
         return;
@@ -57,7 +65,11 @@ pub fn serialize(node: Node<'_, '_>, rewrite: &dyn Fn(Node<'_, '_>, &str, &str) 
 }
 
 /// Serialise the children of every top-level `<tag>` section of an MJCF root.
-pub fn section_children(root: Node<'_, '_>, tag: &str, rewrite: &dyn Fn(Node<'_, '_>, &str, &str) -> Option<String>) -> String {
+pub fn section_children(
+    root: Node<'_, '_>,
+    tag: &str,
+    rewrite: &dyn Fn(Node<'_, '_>, &str, &str) -> Option<String>,
+) -> String {
     let mut out = String::new();
     for sec in root.children().filter(|n| n.has_tag_name(tag)) {
         for c in sec.children() {

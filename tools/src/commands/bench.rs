@@ -42,10 +42,20 @@ fn stats(name: &str, unit_scale: f64, unit: &str, mut v: Vec<f64>) {
 impl BenchCmd {
     /// Run the command.
     pub fn run(self) -> Result<()> {
-        anyhow::ensure!(self.steps > 0 && self.observations > 0, "--steps and --observations must be positive");
+        anyhow::ensure!(
+            self.steps > 0 && self.observations > 0,
+            "--steps and --observations must be positive"
+        );
         let cfg = super::load_config(&self.scene)?;
         let mut twin = Twin::new(&cfg)?;
-        println!("scene: default Sawyer + {:?} part '{}'; timestep {} s; camera {}x{}", twin.object().name, cfg.task.part, twin.timestep_s(), cfg.camera.width_px, cfg.camera.height_px);
+        println!(
+            "scene: default Sawyer + {:?} part '{}'; timestep {} s; camera {}x{}",
+            twin.object().name,
+            cfg.task.part,
+            twin.timestep_s(),
+            cfg.camera.width_px,
+            cfg.camera.height_px
+        );
         // Physics: hold the neutral pose in position mode, gripper open.
         let q = twin.arm_qpos();
         twin.set_command(&JointCommand::hold(q, 0.02))?;
@@ -57,10 +67,15 @@ impl BenchCmd {
         }
         stats("physics step", 1e6, "us", step_times.clone());
         let total: f64 = step_times.iter().sum();
-        println!("{:<28} {:.1}x real time", "physics speed", self.steps as f64 * twin.timestep_s() / total);
+        println!(
+            "{:<28} {:.1}x real time",
+            "physics speed",
+            self.steps as f64 * twin.timestep_s() / total
+        );
 
         let rays = CameraRays::new(&cfg.camera);
-        let (mut render, mut back, mut sample, mut label, mut total) = (vec![], vec![], vec![], vec![], vec![]);
+        let (mut render, mut back, mut sample, mut label, mut total) =
+            (vec![], vec![], vec![], vec![], vec![]);
         let mut last = None;
         for _ in 0..self.observations {
             twin.step_n(10)?;
@@ -86,8 +101,18 @@ impl BenchCmd {
             lt.push(t.elapsed().as_secs_f64());
             std::hint::black_box(l);
         }
-        stats(&format!("labels ({} points)", obs.points.len()), 1e6, "us", lt);
-        println!("points: {} sampled from {} candidates; {} on the target part", obs.points.len(), obs.candidates, obs.mask.iter().filter(|m| **m).count());
+        stats(
+            &format!("labels ({} points)", obs.points.len()),
+            1e6,
+            "us",
+            lt,
+        );
+        println!(
+            "points: {} sampled from {} candidates; {} on the target part",
+            obs.points.len(),
+            obs.candidates,
+            obs.mask.iter().filter(|m| **m).count()
+        );
         Ok(())
     }
 }

@@ -5,7 +5,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use flowbot_twin::output::{write_depth_png16, write_depth_preview_png, write_ply, write_segmentation_png};
+use flowbot_twin::output::{
+    write_depth_png16, write_depth_preview_png, write_ply, write_segmentation_png,
+};
 use flowbot_twin::{Segment, Twin};
 use nalgebra::Vector3;
 use serde_json::json;
@@ -56,13 +58,21 @@ impl ObserveCmd {
         cfg.validate()?;
         let mut twin = Twin::new(&cfg)?;
         if let Some(f) = self.opening {
-            anyhow::ensure!((0.0..=1.0).contains(&f), "--opening {f}: must be within 0 … 1");
+            anyhow::ensure!(
+                (0.0..=1.0).contains(&f),
+                "--opening {f}: must be within 0 … 1"
+            );
             twin.set_part_opening(twin.target_part(), f)?;
         }
         let obs = twin.observe()?;
-        std::fs::create_dir_all(&self.out).with_context(|| format!("creating {}", self.out.display()))?;
+        std::fs::create_dir_all(&self.out)
+            .with_context(|| format!("creating {}", self.out.display()))?;
         let file = |n: &str| self.out.join(n);
-        let mut segment_names = vec!["background".to_string(), "robot".into(), "object_base".into()];
+        let mut segment_names = vec![
+            "background".to_string(),
+            "robot".into(),
+            "object_base".into(),
+        ];
         segment_names.extend(twin.parts().iter().map(|p| format!("part:{}", p.name)));
         write_depth_png16(&file("depth.png"), &obs.depth)?;
         write_depth_preview_png(&file("depth_preview.png"), &obs.depth)?;
@@ -72,12 +82,21 @@ impl ObserveCmd {
 
         let mut pixel_counts: BTreeMap<String, usize> = BTreeMap::new();
         for s in &obs.depth.segment {
-            let name = if *s == 255 { "no_return".to_string() } else { segment_names.get(*s as usize).cloned().unwrap_or_else(|| s.to_string()) };
+            let name = if *s == 255 {
+                "no_return".to_string()
+            } else {
+                segment_names
+                    .get(*s as usize)
+                    .cloned()
+                    .unwrap_or_else(|| s.to_string())
+            };
             *pixel_counts.entry(name).or_default() += 1;
         }
         let mut point_counts: BTreeMap<String, usize> = BTreeMap::new();
         for s in &obs.segments {
-            *point_counts.entry(segment_names[s.id() as usize].clone()).or_default() += 1;
+            *point_counts
+                .entry(segment_names[s.id() as usize].clone())
+                .or_default() += 1;
         }
         // Label self-checks: p + r on the axis, r ⟂ ω.
         let w = Vector3::from(obs.axis.axis);
@@ -113,7 +132,10 @@ impl ObserveCmd {
         let text = serde_json::to_string_pretty(&summary)?;
         std::fs::write(file("summary.json"), &text).context("writing summary.json")?;
         println!("{text}");
-        println!("wrote {}/{{depth.png, depth_preview.png, segmentation.png, cloud.ply, scene.xml, summary.json}}", self.out.display());
+        println!(
+            "wrote {}/{{depth.png, depth_preview.png, segmentation.png, cloud.ply, scene.xml, summary.json}}",
+            self.out.display()
+        );
         Ok(())
     }
 }

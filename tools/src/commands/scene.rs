@@ -26,7 +26,8 @@ impl SceneCmd {
         if let Some(dir) = self.out.parent() {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
-        std::fs::write(&self.out, twin.scene_xml()).with_context(|| format!("writing {}", self.out.display()))?;
+        std::fs::write(&self.out, twin.scene_xml())
+            .with_context(|| format!("writing {}", self.out.display()))?;
         let m = twin.model().ffi();
         println!(
             "wrote {} ({} bodies, {} joints, {} geoms, {} actuators; timestep {} s)",
@@ -38,7 +39,16 @@ impl SceneCmd {
             twin.timestep_s()
         );
         for p in twin.parts() {
-            println!("  part {:<8} joint {:<24} {:?} closed {:.4} open {:.4}", p.name, twin.model().id_to_name(mujoco_rs::prelude::MjtObjBase::mjOBJ_JOINT, p.joint_id).unwrap_or("?"), p.joint_type, p.closed, p.open);
+            println!(
+                "  part {:<8} joint {:<24} {:?} closed {:.4} open {:.4}",
+                p.name,
+                twin.model()
+                    .id_to_name(mujoco_rs::prelude::MjtObjBase::mjOBJ_JOINT, p.joint_id)
+                    .unwrap_or("?"),
+                p.joint_type,
+                p.closed,
+                p.open
+            );
         }
         Ok(())
     }

@@ -1,0 +1,180 @@
+//! Depth observation: geometry of the back-projection, robot occlusion, segmentation, sampling,
+//! and the noise models.
+
+mod common;
+
+use flowbot_twin::config::ObjectConfig;
+use flowbot_twin::observation::farthest_point_sampling;
+use flowbot_twin::{SceneConfig, Segment, Twin};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+#[test]
+fn when_floor_and_closed_door_are_observed_expect_points_on_their_surfaces() {
+    let mut cfg = SceneConfig::default();
+    cfg.observation.include_background = true;
+    cfg.observation.num_points = 100_000; // keep every point
+    let ObjectConfig::Cabinet(cab) = cfg.object.clone() else {
+        unreachable!()
+    };
+    let door_front_x = cab.pose.position_m[0] - cab.depth_m / 2.0 - cab.panel_m;
+    let mut twin = Twin::new(&cfg).unwrap();
+    let obs = twin.observe().unwrap();
+    let floor: Vec<_> = obs
+        .points
+        .iter()
+        .zip(&obs.segments)
+        .filter(|(p, s)| **s == Segment::Background && p[2].abs() < 0.01)
+        .collect();
+    assert!(floor.len() > 1000, "{} floor points", floor.len());
+    for (p, _) in &floor {
+        assert!(p[2].abs() < 1e-9, "floor point at z = {:e}", p[2]);
+    }
+    let door: Vec<_> = obs
+        .points
+        .iter()
+        .zip(&obs.segments)
+        .filter(|(_, s)| **s == Segment::Part(0))
+        .map(|(p, _)| p)
+        .collect();
+    assert!(door.len() > 1000);
+    let on_face = door
+        .iter()
+        .filter(|p| (p[0] - door_front_x).abs() < 1e-9)
+        .count();
+    // Front face, the hinge-side edge (panel thickness) and the handle: nothing behind the panel.
+    assert!(
+        door.iter()
+            .all(|p| p[0] <= door_front_x + cab.panel_m + 1e-9),
+        "a door point lies behind the door panel"
+    );
+    assert!(
+        on_face as f64 > 0.8 * door.len() as f64,
+        "{on_face} of {} door points on the front face",
+        door.len()
+    );
+}
+
+#[test]
+fn when_the_arm_moves_between_camera_and_door_expect_it_occludes_door_pixels() {
+    let mut twin = common::twin_with_part("door");
+    let before = twin.observe().unwrap();
+    twin.set_arm_qpos(&[-0.2, 0.2, 0.0, 0.9, 0.0, 0.2, 3.3161])
+        .unwrap();
+    let after = twin.observe().unwrap();
+    let door = Segment::Part(0).id();
+    let robot = Segment::Robot.id();
+    let occluded = before
+        .depth
+        .segment
+        .iter()
+        .zip(&after.depth.segment)
+        .filter(|(b, a)| **b == door && **a == robot)
+        .count();
+    assert!(
+        occluded > 200,
+        "only {occluded} door pixels became robot pixels"
+    );
+    let door_px =
+        |o: &flowbot_twin::Observation| o.depth.segment.iter().filter(|s| **s == door).count();
+    assert!(
+        door_px(&after) < door_px(&before),
+        "door pixels did not decrease under occlusion"
+    );
+    assert!(
+        after.segments.iter().all(|s| *s != Segment::Robot),
+        "robot points must be filtered by default"
+    );
+}
+
+#[test]
+fn when_robot_points_are_requested_expect_them_in_the_cloud() {
+    let mut cfg = SceneConfig::default();
+    cfg.observation.include_robot = true;
+    let mut twin = Twin::new(&cfg).unwrap();
+    let obs = twin.observe().unwrap();
+    assert!(obs.segments.contains(&Segment::Robot));
+    assert!(
+        obs.mask
+            .iter()
+            .zip(&obs.segments)
+            .all(|(m, s)| !*m || *s == Segment::Part(0))
+    );
+}
+
+#[test]
+fn when_points_are_sampled_expect_n_distinct_and_well_spread_indices() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let pts: Vec<[f64; 3]> = (0..5000)
+        .map(|_| {
+            [
+                rng.random::<f64>(),
+                rng.random::<f64>(),
+                rng.random::<f64>() * 0.1,
+            ]
+        })
+        .collect();
+    let idx = farthest_point_sampling(&pts, 256, 0);
+    assert_eq!(idx.len(), 256);
+    let mut sorted = idx.clone();
+    sorted.sort_unstable();
+    sorted.dedup();
+    assert_eq!(sorted.len(), 256, "indices repeat");
+    let min_gap = |ix: &[usize]| {
+        let mut m = f64::MAX;
+        for a in 0..ix.len() {
+            for b in a + 1..ix.len() {
+                let (p, q) = (pts[ix[a]], pts[ix[b]]);
+                m = m.min(
+                    ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt(),
+                );
+            }
+        }
+        m
+    };
+    let random: Vec<usize> = (0..256).collect();
+    assert!(
+        min_gap(&idx) > 3.0 * min_gap(&random),
+        "FPS is not spreading the points"
+    );
+    assert_eq!(
+        farthest_point_sampling(&pts[..10], 256, 0),
+        (0..10).collect::<Vec<_>>()
+    );
+}
+
+#[test]
+fn when_noise_is_enabled_expect_seeded_perturbation_and_dropout() {
+    let mut cfg = SceneConfig::default();
+    let clean = Twin::new(&cfg).unwrap().observe().unwrap();
+    cfg.observation.noise.enabled = true;
+    let a = Twin::new(&cfg).unwrap().observe().unwrap();
+    let b = Twin::new(&cfg).unwrap().observe().unwrap();
+    assert_eq!(
+        a.depth.depth_m, b.depth.depth_m,
+        "same seed must give the same noise"
+    );
+    let valid_clean = clean.depth.depth_m.iter().filter(|z| **z > 0.0).count();
+    let valid_noisy = a.depth.depth_m.iter().filter(|z| **z > 0.0).count();
+    let dropped = 1.0 - valid_noisy as f64 / valid_clean as f64;
+    assert!(
+        (dropped - 0.02).abs() < 0.005,
+        "dropout {dropped}, configured 0.02"
+    );
+    let diffs: Vec<f64> = clean
+        .depth
+        .depth_m
+        .iter()
+        .zip(&a.depth.depth_m)
+        .filter(|(c, n)| **c > 0.0 && **n > 0.0)
+        .map(|(c, n)| *n - *c)
+        .collect();
+    let rms = (diffs.iter().map(|d| d * d).sum::<f64>() / diffs.len() as f64).sqrt();
+    assert!(rms > 0.003 && rms < 0.01, "depth noise rms {rms} m");
+    cfg.observation.seed = 99;
+    let c = Twin::new(&cfg).unwrap().observe().unwrap();
+    assert_ne!(
+        a.depth.depth_m, c.depth.depth_m,
+        "a different seed must give different noise"
+    );
+}

@@ -1,0 +1,117 @@
+//! The `flowbot` command line, run as a user would.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn flowbot() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_flowbot"))
+}
+
+fn tmp(tag: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("flowbot-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    std::fs::create_dir_all(&p).unwrap();
+    p
+}
+
+#[test]
+fn when_help_is_asked_for_any_subcommand_expect_usage_text() {
+    for sub in [&[][..], &["scene"], &["observe"], &["config"], &["bench"]] {
+        let out = flowbot().args(sub).arg("--help").output().unwrap();
+        assert!(out.status.success(), "{sub:?} --help failed");
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.contains("Usage:"), "{sub:?} --help: {text}");
+    }
+}
+
+#[test]
+fn when_observe_runs_on_the_default_scene_expect_png_ply_and_summary() {
+    let dir = tmp("observe");
+    let out = flowbot()
+        .args(["observe", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "depth.png",
+        "depth_preview.png",
+        "segmentation.png",
+        "cloud.ply",
+        "scene.xml",
+        "summary.json",
+    ] {
+        assert!(dir.join(f).is_file(), "{f} missing");
+    }
+    let png = std::fs::read(dir.join("depth.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["points"], 2048);
+    assert_eq!(summary["target"]["part"], "door");
+    assert!(summary["target"]["masked_points"].as_u64().unwrap() > 100);
+    let ply = std::fs::read_to_string(dir.join("cloud.ply")).unwrap();
+    assert!(ply.starts_with("ply\nformat ascii 1.0"));
+    assert!(
+        ply.contains("element vertex 2048")
+            && ply.contains("property double flow_x")
+            && ply.contains("property double proj_z")
+    );
+    let rows = ply.split("end_header\n").nth(1).unwrap().lines().count();
+    assert_eq!(rows, 2048);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn when_scene_is_written_expect_mjcf_that_names_robot_object_and_camera() {
+    let dir = tmp("scene");
+    let file = dir.join("scene.xml");
+    let out = flowbot()
+        .args(["scene", "--out"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let xml = std::fs::read_to_string(&file).unwrap();
+    for needle in [
+        "right_j6",
+        "cabinet/door_hinge",
+        "cabinet/drawer_slide",
+        "depth_cam",
+        "autoreset=\"disable\"",
+    ] {
+        assert!(xml.contains(needle), "scene lacks {needle}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn when_config_file_has_a_bad_value_expect_nonzero_exit_and_message_naming_the_field() {
+    let dir = tmp("badcfg");
+    let cfg = dir.join("bad.toml");
+    let default = flowbot().arg("config").output().unwrap();
+    let text = String::from_utf8(default.stdout)
+        .unwrap()
+        .replace("num_points = 2048", "num_points = 0");
+    std::fs::write(&cfg, text).unwrap();
+    let out = flowbot()
+        .args(["observe", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(dir.join("o"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("observation.num_points"), "{err}");
+    assert!(!dir.join("o").exists(), "no outputs on a bad config");
+    let _ = std::fs::remove_dir_all(&dir);
+}
