@@ -4,9 +4,11 @@
 //! kinematic chain and limits, and talks to a plant — the MuJoCo twin, or real hardware — through the
 //! small [`plant::Plant`] interface.
 
+pub mod articulation;
 pub mod error;
 pub mod kinematics;
 pub mod mjcf;
+pub mod planning;
 pub mod plant;
 pub mod robot;
 

@@ -1,0 +1,202 @@
+//! Contact selection from the predicted flow, restricted to points a parallel jaw can pinch.
+//!
+//! The masked part's points are fitted with a plane (PCA; normal oriented toward the camera). Points
+//! that stand out of that plane by more than `handle_min_height_m` are handle candidates; without
+//! a handle, points within `edge_band_m` of the part's extent along its largest-flow direction are
+//! panel-edge candidates. Among the candidates the contact is the max-flow point, or the mean of the
+//! top-k points by flow magnitude. The gripper approaches against the plane normal, with its jaws
+//! closing across the handle bar (or across the panel).
+
+use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Contact selection settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactConfig {
+    /// Mean of the top-k candidates by flow magnitude (1 = the max-flow point).
+    pub top_k: usize,
+    /// Minimum height above the part's plane for a handle point [m].
+    pub handle_min_height_m: f64,
+    /// Fewest handle points that make a handle.
+    pub handle_min_points: usize,
+    /// Width of the band at the part's far edge used when there is no handle [m].
+    pub edge_band_m: f64,
+    /// How far the grasp point sits behind the observed surface, along the approach [m].
+    pub grasp_depth_m: f64,
+}
+
+impl Default for ContactConfig {
+    fn default() -> Self {
+        ContactConfig {
+            top_k: 5,
+            handle_min_height_m: 0.015,
+            handle_min_points: 4,
+            edge_band_m: 0.02,
+            grasp_depth_m: 0.008,
+        }
+    }
+}
+
+/// What is pinched.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GraspFeature {
+    /// A handle standing out of the part's surface.
+    Handle,
+    /// The part's edge.
+    Edge,
+}
+
+/// A selected contact with its grasp frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GraspCandidate {
+    /// Observed contact point (mean of the top-k candidates) [m].
+    pub contact: Vector3<f64>,
+    /// Where the grasp site should go [m].
+    pub grasp_point: Vector3<f64>,
+    /// Unit approach direction (gripper +z): into the part.
+    pub approach: Vector3<f64>,
+    /// Unit jaw direction (gripper +y): the fingers close along it.
+    pub jaw: Vector3<f64>,
+    /// Flow at the contact (mean over the top-k).
+    pub flow: Vector3<f64>,
+    /// Handle or edge.
+    pub feature: GraspFeature,
+    /// Index of the max-flow candidate point.
+    pub index: usize,
+}
+
+impl GraspCandidate {
+    /// Gripper orientation (columns x, y = jaw, z = approach).
+    pub fn rotation(&self) -> Rotation3<f64> {
+        let x = self.jaw.cross(&self.approach);
+        Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, self.jaw, self.approach]))
+    }
+}
+
+/// Why no contact could be selected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ContactError {
+    /// Fewer than three usable masked points.
+    #[error("contact: {0} masked points with finite flow; at least 3 needed")]
+    TooFewPoints(usize),
+    /// No point of the part has non-zero flow.
+    #[error("contact: no masked point has non-zero flow")]
+    ZeroFlow,
+}
+
+fn pca(points: &[Vector3<f64>]) -> (Vector3<f64>, Matrix3<f64>, Vector3<f64>) {
+    let c = points.iter().sum::<Vector3<f64>>() / points.len() as f64;
+    let mut cov = Matrix3::zeros();
+    for p in points {
+        let d = p - c;
+        cov += d * d.transpose();
+    }
+    let e = SymmetricEigen::new(cov / points.len() as f64);
+    (c, e.eigenvectors, e.eigenvalues)
+}
+
+/// Select the contact. `camera` orients the surface normal (it points toward the camera);
+/// `reference` (current gripper orientation) picks between the two equivalent jaw directions.
+pub fn select_contact(
+    points: &[[f64; 3]],
+    flow: &[[f64; 3]],
+    mask: &[bool],
+    camera: &Vector3<f64>,
+    reference: &Rotation3<f64>,
+    cfg: &ContactConfig,
+) -> Result<GraspCandidate, ContactError> {
+    let idx: Vec<usize> = (0..points.len().min(flow.len()).min(mask.len()))
+        .filter(|&i| {
+            mask[i]
+                && points[i]
+                    .iter()
+                    .chain(flow[i].iter())
+                    .all(|x| x.is_finite())
+        })
+        .collect();
+    if idx.len() < 3 {
+        return Err(ContactError::TooFewPoints(idx.len()));
+    }
+    let pts: Vec<Vector3<f64>> = idx.iter().map(|&i| Vector3::from(points[i])).collect();
+    let (c, vecs, vals) = pca(&pts);
+    let order = {
+        let mut o = [0usize, 1, 2];
+        o.sort_by(|a, b| vals[*a].total_cmp(&vals[*b]));
+        o
+    };
+    let mut normal: Vector3<f64> = vecs.column(order[0]).into();
+    if normal.dot(&(camera - c)) < 0.0 {
+        normal = -normal;
+    }
+    let heights: Vec<f64> = pts.iter().map(|p| (p - c).dot(&normal)).collect();
+    let mut sorted = heights.clone();
+    sorted.sort_by(|a, b| a.total_cmp(b));
+    let surface = sorted[sorted.len() / 2];
+    let handle: Vec<usize> = (0..pts.len())
+        .filter(|&j| heights[j] - surface > cfg.handle_min_height_m)
+        .collect();
+    let flow_of = |j: usize| Vector3::from(flow[idx[j]]);
+    let (feature, mut cands) = if handle.len() >= cfg.handle_min_points {
+        (GraspFeature::Handle, handle)
+    } else {
+        // Far edge: the band of points with the largest flow magnitude's extent.
+        let fmax = (0..pts.len())
+            .map(|j| flow_of(j).norm())
+            .fold(0.0, f64::max);
+        if fmax <= 0.0 {
+            return Err(ContactError::ZeroFlow);
+        }
+        let jmax = (0..pts.len())
+            .max_by(|a, b| flow_of(*a).norm().total_cmp(&flow_of(*b).norm()))
+            .unwrap_or(0);
+        (
+            GraspFeature::Edge,
+            (0..pts.len())
+                .filter(|&j| (pts[j] - pts[jmax]).norm() < cfg.edge_band_m.max(1e-3) * 3.0)
+                .collect(),
+        )
+    };
+    cands.sort_by(|a, b| flow_of(*b).norm().total_cmp(&flow_of(*a).norm()));
+    if flow_of(cands[0]).norm() <= 0.0 {
+        return Err(ContactError::ZeroFlow);
+    }
+    let k = cfg.top_k.clamp(1, cands.len());
+    let top = &cands[..k];
+    let contact = top.iter().map(|&j| pts[j]).sum::<Vector3<f64>>() / k as f64;
+    let fmean = top.iter().map(|&j| flow_of(j)).sum::<Vector3<f64>>() / k as f64;
+    let approach = -normal;
+    // Jaws close across the handle bar: the bar runs along the handle points' main direction.
+    let bar_dir = if feature == GraspFeature::Handle && cands.len() >= 3 {
+        let hp: Vec<Vector3<f64>> = cands.iter().map(|&j| pts[j]).collect();
+        let (_, hv, hl) = pca(&hp);
+        let big = (0..3).max_by(|a, b| hl[*a].total_cmp(&hl[*b])).unwrap_or(0);
+        hv.column(big).into()
+    } else {
+        // Edge: the edge runs perpendicular to the flow within the plane.
+        normal
+            .cross(&fmean)
+            .try_normalize(1e-12)
+            .unwrap_or_else(|| vecs.column(order[2]).into())
+    };
+    let mut jaw = approach.cross(&bar_dir);
+    jaw = jaw
+        .try_normalize(1e-9)
+        .unwrap_or_else(|| approach.cross(&Vector3::x()).normalize());
+    // Of the two equivalent grasps (jaw, −jaw) keep the one nearer the current orientation.
+    let ref_y: Vector3<f64> = reference.matrix().column(1).into();
+    if jaw.dot(&ref_y) < 0.0 {
+        jaw = -jaw;
+    }
+    let grasp_point = contact + approach * cfg.grasp_depth_m;
+    Ok(GraspCandidate {
+        contact,
+        grasp_point,
+        approach,
+        jaw,
+        flow: fmean,
+        feature,
+        index: idx[cands[0]],
+    })
+}

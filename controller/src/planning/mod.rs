@@ -1,0 +1,8 @@
+//! FlowBot++ planning: contact selection from the flow, K-step articulation trajectories with the
+//! end-effector orientation carried along, and the grasp sequence around them.
+
+pub mod contact;
+pub mod trajectory;
+
+pub use contact::{ContactConfig, ContactError, GraspCandidate, select_contact};
+pub use trajectory::{Waypoint, prismatic_trajectory, revolute_trajectory, rodrigues};
