@@ -6,11 +6,15 @@
 
 pub mod articulation;
 pub mod error;
+pub mod ik;
 pub mod kinematics;
 pub mod mjcf;
+pub mod motion;
+pub mod perception;
 pub mod planning;
 pub mod plant;
 pub mod robot;
+pub mod runtime;
 
 pub use error::DescriptionError;
 pub use kinematics::{JointKind, KinematicChain};

@@ -32,6 +32,8 @@ pub struct CabinetParams {
     pub handle_radius_m: f64,
     /// Handle stand-off from the front panel (bar axis to panel surface).
     pub handle_standoff_m: f64,
+    /// Height of the plinth the carcass stands on [m] (brings the handles to the arm's height).
+    pub plinth_m: f64,
     /// Density of the panels.
     pub density_kg_m3: f64,
     /// Door hinge damping [N·m·s/rad].
@@ -42,6 +44,8 @@ pub struct CabinetParams {
     pub drawer_damping: f64,
     /// Drawer slide friction loss [N].
     pub drawer_frictionloss: f64,
+    /// Hinge the door on the +y edge (opening about −z) instead of the −y edge.
+    pub door_hinge_positive_y: bool,
     /// Free-standing base (a free joint) instead of fixed to the world.
     pub free_base: bool,
     /// Base placement in the world.
@@ -61,14 +65,16 @@ impl Default for CabinetParams {
             door_range_rad: std::f64::consts::FRAC_PI_2,
             handle_radius_m: 0.011,
             handle_standoff_m: 0.035,
+            plinth_m: 0.3,
             density_kg_m3: 600.0,
             door_damping: 0.5,
             door_frictionloss: 0.2,
             drawer_damping: 2.0,
             drawer_frictionloss: 1.0,
+            door_hinge_positive_y: false,
             free_base: false,
             pose: Pose {
-                position_m: [1.0, 0.0, 0.0],
+                position_m: [1.1, -0.35, 0.0],
                 yaw_rad: 0.0,
             },
         }
@@ -114,6 +120,13 @@ impl CabinetParams {
                     reason: "must be a positive finite number",
                 });
             }
+        }
+        if !self.plinth_m.is_finite() || self.plinth_m < 0.0 || self.plinth_m > 1.0 {
+            return Err(ParamError {
+                field: "plinth_m",
+                value: self.plinth_m,
+                reason: "must be within 0 … 1 m",
+            });
         }
         for (field, value) in [
             ("door_damping", self.door_damping),
@@ -179,7 +192,9 @@ impl CabinetParams {
         // Vertical layout: bottom panel, door compartment, divider, drawer compartment, top panel.
         let divider_z = h - t - dh - 0.004 - t / 2.0; // centre of the divider panel
         let door_bottom = 0.004;
-        let door_top = divider_z - t / 2.0 - 0.002;
+        // Full-overlay fronts: door and drawer front sit in front of the carcass edges, with a 4 mm
+        // reveal between them at the divider, so there is no line of sight into the carcass.
+        let door_top = divider_z - 0.002;
         let door_h = door_top - door_bottom;
         let door_w = w - 0.004;
         let r = self.handle_radius_m;
@@ -195,13 +210,24 @@ impl CabinetParams {
             self.pose.pos_attr(),
             self.pose.quat_attr()
         );
+        let z0p = self.plinth_m;
         let panel = |name: &str, pos: [f64; 3], half: [f64; 3]| {
             format!(
                 "  <geom name=\"{n}/{name}\" type=\"box\" pos=\"{}\" size=\"{}\"/>\n",
-                fmt3(pos),
+                fmt3([pos[0], pos[1], pos[2] + z0p]),
                 fmt3(half)
             )
         };
+        if z0p > 0.0 {
+            // Recessed plinth under the carcass.
+            b += &format!(
+                "  <geom name=\"{n}/plinth\" type=\"box\" pos=\"0.03 0 {}\" size=\"{} {} {}\"/>\n",
+                z0p / 2.0,
+                hd - 0.03,
+                hw - 0.01,
+                z0p / 2.0
+            );
+        }
         b += &panel("back", [hd - t / 2.0, 0.0, h / 2.0], [t / 2.0, hw, h / 2.0]);
         b += &panel(
             "side_left",
@@ -217,24 +243,32 @@ impl CabinetParams {
         b += &panel("bottom", [0.0, 0.0, t / 2.0], [hd, hw - t, t / 2.0]);
         b += &panel("divider", [0.0, 0.0, divider_z], [hd - t, hw - t, t / 2.0]);
 
-        // Door: hinge on the left front edge, axis +z, opens toward −x (out of the front).
-        let hinge = [front_x - t / 2.0, -hw, door_bottom];
+        // Door: hinge on one front edge (−y side, axis +z; or +y side, axis −z), opens toward −x
+        // (out of the front). Fronts stand 1 mm proud of the carcass edges, so they never rub.
+        let side = if self.door_hinge_positive_y {
+            -1.0
+        } else {
+            1.0
+        };
+        let hinge = [front_x - t / 2.0 - 0.001, -hw * side, door_bottom + z0p];
         b += &format!("  <body name=\"{n}/door\" pos=\"{}\">\n", fmt3(hinge));
         b += &format!(
-            "    <joint name=\"{n}/door_hinge\" type=\"hinge\" axis=\"0 0 1\" range=\"0 {}\" damping=\"{}\" frictionloss=\"{}\"/>\n",
+            "    <joint name=\"{n}/door_hinge\" type=\"hinge\" axis=\"0 0 {side}\" range=\"0 {}\" damping=\"{}\" frictionloss=\"{}\"/>\n",
             self.door_range_rad, self.door_damping, self.door_frictionloss
         );
         b += &format!(
             "    <geom name=\"{n}/door_panel\" type=\"box\" pos=\"0 {} {}\" size=\"{} {} {}\" class=\"{n}/front\"/>\n",
-            door_w / 2.0,
+            side * door_w / 2.0,
             door_h / 2.0,
             t / 2.0,
             door_w / 2.0,
             door_h / 2.0
         );
-        // Vertical bar handle near the free edge, at about two thirds of the door height.
-        let hy = door_w - 0.06;
-        let hz = (door_h * 0.6).min(door_h - 0.1);
+        // Vertical bar handle near the free edge.
+        let hy = side * (door_w - 0.06);
+        // Upper part of the door: the Sawyer on its pedestal reaches a horizontal grasp from about
+        // 0.5 m above the floor up.
+        let hz = (door_h * 0.85).min(door_h - 0.08);
         let hx = -(t / 2.0 + so);
         let half_len = 0.07;
         b += &format!(
@@ -257,7 +291,7 @@ impl CabinetParams {
         let box_d = d - t - 0.02;
         let box_h = dh - 0.02;
         let z0 = divider_z + t / 2.0 + 0.002; // drawer box bottom
-        let centre = [front_x + box_d / 2.0, 0.0, z0 + box_h / 2.0];
+        let centre = [front_x + box_d / 2.0, 0.0, z0 + box_h / 2.0 + z0p];
         b += &format!("  <body name=\"{n}/drawer\" pos=\"{}\">\n", fmt3(centre));
         b += &format!(
             "    <joint name=\"{n}/drawer_slide\" type=\"slide\" axis=\"-1 0 0\" range=\"0 {}\" damping=\"{}\" frictionloss=\"{}\"/>\n",
@@ -292,9 +326,10 @@ impl CabinetParams {
             [t / 4.0, box_w / 2.0, bz],
         );
         // Front panel flush with the door, covering the compartment opening.
-        let fz = (h - t - 0.002 + divider_z + t / 2.0 + 0.002) / 2.0 - centre[2];
-        let fh = (h - t - 0.002) - (divider_z + t / 2.0 + 0.002);
-        let fx = -bx - t / 2.0;
+        let (front_lo, front_hi) = (divider_z + 0.002, h - 0.002);
+        let fz = (front_lo + front_hi) / 2.0 + z0p - centre[2];
+        let fh = front_hi - front_lo;
+        let fx = -bx - t / 2.0 - 0.001;
         b += &format!(
             "    <geom name=\"{n}/drawer_front\" type=\"box\" pos=\"{fx} 0 {fz}\" size=\"{} {} {}\" class=\"{n}/front\"/>\n",
             t / 2.0,
@@ -320,7 +355,9 @@ impl CabinetParams {
             "<default class=\"{n}/obj\">\n  <geom contype=\"1\" conaffinity=\"3\" density=\"{}\" rgba=\"0.78 0.66 0.5 1\" friction=\"0.8 0.005 0.0001\"/>\n  <default class=\"{n}/front\"><geom rgba=\"0.86 0.8 0.7 1\"/></default>\n  <default class=\"{n}/handle\"><geom rgba=\"0.6 0.6 0.62 1\" density=\"2700\"/></default>\n</default>\n",
             self.density_kg_m3
         );
-        let contact_xml = format!("<exclude body1=\"{n}/door\" body2=\"{n}/drawer\"/>\n");
+        let contact_xml = format!(
+            "<exclude body1=\"{n}/door\" body2=\"{n}/drawer\"/>\n<exclude body1=\"{n}\" body2=\"{n}/door\"/>\n<exclude body1=\"{n}\" body2=\"{n}/drawer\"/>\n"
+        );
         Ok(ObjectModel {
             name: n.clone(),
             root_body: n.clone(),

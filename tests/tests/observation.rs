@@ -17,7 +17,8 @@ fn when_floor_and_closed_door_are_observed_expect_points_on_their_surfaces() {
     let ObjectConfig::Cabinet(cab) = cfg.object.clone() else {
         unreachable!()
     };
-    let door_front_x = cab.pose.position_m[0] - cab.depth_m / 2.0 - cab.panel_m;
+    // Fronts stand 1 mm proud of the carcass.
+    let door_front_x = cab.pose.position_m[0] - cab.depth_m / 2.0 - cab.panel_m - 0.001;
     let mut twin = Twin::new(&cfg).unwrap();
     let obs = twin.observe().unwrap();
     let floor: Vec<_> = obs
@@ -59,8 +60,26 @@ fn when_floor_and_closed_door_are_observed_expect_points_on_their_surfaces() {
 fn when_the_arm_moves_between_camera_and_door_expect_it_occludes_door_pixels() {
     let mut twin = common::twin_with_part("door");
     let before = twin.observe().unwrap();
-    twin.set_arm_qpos(&[-0.2, 0.2, 0.0, 0.9, 0.0, 0.2, 3.3161])
-        .unwrap();
+    // Put the gripper 15 cm in front of the middle of the door, pointing at it.
+    let robot = twin.robot().clone();
+    let mut ik = flowbot_controller::ik::IkSolver::new(
+        robot.chain.clone(),
+        &robot.limits,
+        twin.arm_qpos(),
+        Default::default(),
+    );
+    let door = twin.articulation_axis(twin.target_part());
+    let target = nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::new(door.origin[0] - 0.15, door.origin[1] + 0.3, 0.75),
+        nalgebra::UnitQuaternion::from_axis_angle(
+            &nalgebra::Vector3::y_axis(),
+            std::f64::consts::FRAC_PI_2,
+        ),
+    );
+    let q = ik
+        .solve(&target, &twin.arm_qpos())
+        .expect("pose in front of the door is reachable");
+    twin.set_arm_qpos(&q).unwrap();
     let after = twin.observe().unwrap();
     let door = Segment::Part(0).id();
     let robot = Segment::Robot.id();
@@ -72,7 +91,7 @@ fn when_the_arm_moves_between_camera_and_door_expect_it_occludes_door_pixels() {
         .filter(|(b, a)| **b == door && **a == robot)
         .count();
     assert!(
-        occluded > 200,
+        occluded > 100,
         "only {occluded} door pixels became robot pixels"
     );
     let door_px =

@@ -12,10 +12,12 @@
 pub mod camera;
 pub mod config;
 pub mod drive;
+pub mod episode;
 pub mod error;
 pub mod labels;
 pub mod observation;
 pub mod output;
+pub mod perception;
 pub mod scene;
 pub mod twin;
 mod xml;
@@ -23,4 +25,4 @@ mod xml;
 pub use config::SceneConfig;
 pub use error::{Result, TwinError};
 pub use observation::Observation;
-pub use twin::{Segment, Twin};
+pub use twin::{FaultInjection, Segment, Twin};

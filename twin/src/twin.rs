@@ -93,6 +93,20 @@ pub struct Twin {
     torque: [f64; ARM_DOF],
     /// Velocity-mode position reference (None outside velocity mode).
     velocity_ref: Option<[f64; ARM_DOF]>,
+    /// Fault-injection hooks (simulated hardware faults).
+    pub faults: FaultInjection,
+}
+
+/// Fault-injection hooks of the simulated hardware, all off by default.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FaultInjection {
+    /// From this simulated time on, observations are dropped (the sensor returns nothing) [s].
+    pub drop_observations_after_s: Option<f64>,
+    /// From this simulated time on, the gripper opens regardless of its command (grasp slip) [s].
+    pub gripper_slip_after_s: Option<f64>,
+    /// From this simulated time on, the target part's joint is locked (huge friction) [s].
+    pub lock_part_after_s: Option<f64>,
 }
 
 fn lookup(
@@ -335,6 +349,7 @@ impl Twin {
             fault: None,
             torque: [0.0; ARM_DOF],
             velocity_ref: None,
+            faults: FaultInjection::default(),
         };
         twin.effort_nm.copy_from_slice(&twin.robot.limits.effort_nm);
         twin.apply_command();

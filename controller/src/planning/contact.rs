@@ -22,7 +22,7 @@ pub struct ContactConfig {
     pub handle_min_points: usize,
     /// Width of the band at the part's far edge used when there is no handle [m].
     pub edge_band_m: f64,
-    /// How far the grasp point sits behind the observed surface, along the approach [m].
+    /// How far the grasp point sits behind the observed surface, along the line of sight [m].
     pub grasp_depth_m: f64,
 }
 
@@ -189,7 +189,10 @@ pub fn select_contact(
     if jaw.dot(&ref_y) < 0.0 {
         jaw = -jaw;
     }
-    let grasp_point = contact + approach * cfg.grasp_depth_m;
+    // The observed points lie on the side of the handle facing the camera: its centre line is
+    // about one bar radius further along the line of sight.
+    let view = (contact - camera).try_normalize(1e-9).unwrap_or(approach);
+    let grasp_point = contact + view * cfg.grasp_depth_m;
     Ok(GraspCandidate {
         contact,
         grasp_point,
@@ -199,4 +202,30 @@ pub fn select_contact(
         feature,
         index: idx[cands[0]],
     })
+}
+
+/// Unit surface normal at point `i` from its masked neighbours within 3 cm (PCA), oriented
+/// toward `camera`. `None` with fewer than three neighbours.
+pub fn surface_normal(
+    points: &[[f64; 3]],
+    mask: &[bool],
+    i: usize,
+    camera: &Vector3<f64>,
+) -> Option<Vector3<f64>> {
+    let c = Vector3::from(points[i]);
+    let nb: Vec<Vector3<f64>> = (0..points.len())
+        .filter(|&j| mask[j])
+        .map(|j| Vector3::from(points[j]))
+        .filter(|p| (p - c).norm() < 0.03)
+        .collect();
+    if nb.len() < 3 {
+        return None;
+    }
+    let (m, vecs, vals) = pca(&nb);
+    let k = (0..3).min_by(|a, b| vals[*a].total_cmp(&vals[*b]))?;
+    let mut n: Vector3<f64> = vecs.column(k).into();
+    if n.dot(&(camera - m)) < 0.0 {
+        n = -n;
+    }
+    n.try_normalize(1e-12)
 }

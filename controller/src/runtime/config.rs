@@ -1,0 +1,253 @@
+//! Controller configuration (serde + TOML), validated field by field.
+
+use serde::{Deserialize, Serialize};
+
+use crate::articulation::InferenceConfig;
+use crate::ik::IkConfig;
+use crate::motion::{JointScaling, PathLimits};
+use crate::planning::ContactConfig;
+
+/// Manipulation policy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Policy {
+    /// FlowBot++: combined (Gram-Schmidt) inference, execute H steps, re-observe, replan.
+    FlowbotPp,
+    /// FlowBot++ without the Gram-Schmidt correction.
+    ApOnly,
+    /// FlowBot3D: re-observe every step and move the grasp along the predicted flow.
+    Flowbot3d,
+    /// FlowBot++ without MPC: one plan from the first observation, executed to the end.
+    OpenLoop,
+    /// Normal Direction baseline: move along the surface normal at the contact, toward the camera.
+    NormalDirection,
+}
+
+impl Policy {
+    /// Every policy, in table order.
+    pub const ALL: [Policy; 5] = [
+        Policy::FlowbotPp,
+        Policy::ApOnly,
+        Policy::Flowbot3d,
+        Policy::OpenLoop,
+        Policy::NormalDirection,
+    ];
+
+    /// Name used on the command line and in tables.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Policy::FlowbotPp => "flowbot_pp",
+            Policy::ApOnly => "ap_only",
+            Policy::Flowbot3d => "flowbot3d",
+            Policy::OpenLoop => "open_loop",
+            Policy::NormalDirection => "normal_direction",
+        }
+    }
+}
+
+/// Cartesian impedance used while the gripper holds the part.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ImpedanceConfig {
+    /// Translational stiffness [N/m].
+    pub stiffness_n_m: f64,
+    /// Translational damping [N·s/m].
+    pub damping_n_s_m: f64,
+    /// Rotational stiffness [N·m/rad].
+    pub rotational_stiffness_nm_rad: f64,
+    /// Rotational damping [N·m·s/rad].
+    pub rotational_damping_nm_s_rad: f64,
+    /// Force clamp [N]: an axis error gives at most this force.
+    pub max_force_n: f64,
+    /// Moment clamp [N·m].
+    pub max_moment_nm: f64,
+    /// Null-space joint stiffness toward the reference [N·m/rad].
+    pub null_stiffness_nm_rad: f64,
+    /// Null-space joint damping [N·m·s/rad].
+    pub null_damping_nm_s_rad: f64,
+    /// Unclamped force above which, sustained, the force reflex fires [N].
+    pub force_reflex_n: f64,
+    /// How long the force may stay above `force_reflex_n` [s].
+    pub force_reflex_time_s: f64,
+}
+
+impl Default for ImpedanceConfig {
+    fn default() -> Self {
+        ImpedanceConfig {
+            stiffness_n_m: 800.0,
+            damping_n_s_m: 90.0,
+            rotational_stiffness_nm_rad: 40.0,
+            rotational_damping_nm_s_rad: 3.0,
+            max_force_n: 60.0,
+            max_moment_nm: 6.0,
+            null_stiffness_nm_rad: 20.0,
+            null_damping_nm_s_rad: 2.0,
+            force_reflex_n: 150.0,
+            force_reflex_time_s: 0.5,
+        }
+    }
+}
+
+/// Everything the controller needs besides the robot description.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerConfig {
+    /// Control rate [Hz].
+    pub rate_hz: f64,
+    /// Policy.
+    pub policy: Policy,
+    /// MPC horizon H: trajectory steps executed before re-observing.
+    pub horizon_steps: usize,
+    /// Revolute step size φ_g / K [rad].
+    pub revolute_step_rad: f64,
+    /// Prismatic step size l_g / K [m].
+    pub prismatic_step_m: f64,
+    /// Goal angle φ_g (large enough to reach the open state) [rad].
+    pub goal_angle_rad: f64,
+    /// Goal length l_g [m].
+    pub goal_length_m: f64,
+    /// Most articulation steps in one episode (all replans together).
+    pub max_steps: usize,
+    /// Pre-grasp stand-off along the approach [m].
+    pub pregrasp_distance_m: f64,
+    /// Retreat distance after release [m].
+    pub retreat_distance_m: f64,
+    /// Time allowed for the gripper to close or open [s].
+    pub gripper_time_s: f64,
+    /// A closed gripper narrower than this holds nothing [m].
+    pub grasp_min_opening_m: f64,
+    /// Tracking error that counts as "not following the plan" [m].
+    pub no_progress_error_m: f64,
+    /// How long the tracking error may exceed it [s].
+    pub no_progress_time_s: f64,
+    /// Episode time limit [s].
+    pub timeout_s: f64,
+    /// Fraction of the joint limits a planned Cartesian segment may use.
+    pub path_limit_fraction: f64,
+    /// Inference settings.
+    pub inference: InferenceConfig,
+    /// Contact selection.
+    pub contact: ContactConfig,
+    /// IK.
+    pub ik: IkConfig,
+    /// Path parameter limits of Cartesian segments.
+    pub path: PathLimits,
+    /// Free-motion scaling of the joint limits.
+    pub free_motion: JointScaling,
+    /// Compliance while holding the part.
+    pub impedance: ImpedanceConfig,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        ControllerConfig {
+            rate_hz: 1000.0,
+            policy: Policy::FlowbotPp,
+            horizon_steps: 7,
+            revolute_step_rad: 5f64.to_radians(),
+            prismatic_step_m: 0.02,
+            goal_angle_rad: 100f64.to_radians(),
+            goal_length_m: 0.40,
+            max_steps: 40,
+            pregrasp_distance_m: 0.12,
+            retreat_distance_m: 0.10,
+            gripper_time_s: 0.6,
+            grasp_min_opening_m: 0.002,
+            no_progress_error_m: 0.08,
+            no_progress_time_s: 1.0,
+            timeout_s: 90.0,
+            path_limit_fraction: 0.9,
+            inference: InferenceConfig::default(),
+            contact: ContactConfig::default(),
+            ik: IkConfig::default(),
+            path: PathLimits::default(),
+            free_motion: JointScaling::default(),
+            impedance: ImpedanceConfig::default(),
+        }
+    }
+}
+
+/// A configuration value outside its domain.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("controller config '{field}' = {value}: {reason}")]
+pub struct ConfigError {
+    /// Field path.
+    pub field: &'static str,
+    /// Value.
+    pub value: f64,
+    /// Why.
+    pub reason: &'static str,
+}
+
+impl ControllerConfig {
+    /// Check every numeric field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let pos = [
+            ("rate_hz", self.rate_hz),
+            ("revolute_step_rad", self.revolute_step_rad),
+            ("prismatic_step_m", self.prismatic_step_m),
+            ("goal_angle_rad", self.goal_angle_rad),
+            ("goal_length_m", self.goal_length_m),
+            ("pregrasp_distance_m", self.pregrasp_distance_m),
+            ("retreat_distance_m", self.retreat_distance_m),
+            ("gripper_time_s", self.gripper_time_s),
+            ("no_progress_error_m", self.no_progress_error_m),
+            ("no_progress_time_s", self.no_progress_time_s),
+            ("timeout_s", self.timeout_s),
+            ("path_limit_fraction", self.path_limit_fraction),
+            ("path.speed_m_s", self.path.speed_m_s),
+            ("path.acceleration_m_s2", self.path.acceleration_m_s2),
+            ("path.jerk_m_s3", self.path.jerk_m_s3),
+            ("free_motion.velocity", self.free_motion.velocity),
+            ("free_motion.acceleration", self.free_motion.acceleration),
+            ("free_motion.jerk", self.free_motion.jerk),
+            ("impedance.stiffness_n_m", self.impedance.stiffness_n_m),
+            ("impedance.max_force_n", self.impedance.max_force_n),
+        ];
+        for (field, value) in pos {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ConfigError {
+                    field,
+                    value,
+                    reason: "must be a positive finite number",
+                });
+            }
+        }
+        if self.horizon_steps == 0 {
+            return Err(ConfigError {
+                field: "horizon_steps",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        if self.max_steps == 0 {
+            return Err(ConfigError {
+                field: "max_steps",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        if self.rate_hz < 50.0 || self.rate_hz > 10_000.0 {
+            return Err(ConfigError {
+                field: "rate_hz",
+                value: self.rate_hz,
+                reason: "must be within 50 … 10000 Hz",
+            });
+        }
+        for (field, v) in [
+            ("free_motion.velocity", self.free_motion.velocity),
+            ("free_motion.acceleration", self.free_motion.acceleration),
+            ("free_motion.jerk", self.free_motion.jerk),
+            ("path_limit_fraction", self.path_limit_fraction),
+        ] {
+            if v > 1.0 {
+                return Err(ConfigError {
+                    field,
+                    value: v,
+                    reason: "is a fraction of the robot's limits: at most 1",
+                });
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,1142 @@
+//! The controller: lifecycle (configure → activate → fault), the FlowBot++ state machine, and the
+//! allocation-free tick in the `read → update → write` shape.
+//!
+//! Work that allocates (perception, inference, IK over a path, ruckig) happens outside the tick in
+//! [`Controller::service`], which the harness calls when [`Controller::pending`] asks for it. While
+//! that work runs (its latency is modelled by the harness) the tick keeps holding the last
+//! reference.
+
+use nalgebra::{Isometry3, Matrix6xX, SMatrix, SVector, Translation3, UnitQuaternion, Vector3};
+use serde::Serialize;
+
+use crate::articulation::{ArticulationEstimate, ArticulationType, InferenceMode, infer};
+use crate::ik::{DOF, IkSolver, pose_error};
+use crate::motion::{Track, append_cartesian_path, append_joint_motion, line_path};
+use crate::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
+use crate::planning::{
+    GraspCandidate, Waypoint, prismatic_trajectory, revolute_trajectory, select_contact,
+};
+use crate::plant::{CommandMode, JointCommand, JointState};
+use crate::robot::RobotDescription;
+use crate::runtime::config::{ControllerConfig, Policy};
+use crate::runtime::history::{CycleRecord, History};
+use crate::runtime::reflex::Reflex;
+use crate::runtime::validation::CommandValidator;
+
+/// Lifecycle of the controller (ros2_control style).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Lifecycle {
+    /// Configured, not driving the plant.
+    Inactive,
+    /// Driving the plant.
+    Active,
+    /// Stopped by a reflex; re-activate to continue.
+    Faulted,
+}
+
+/// Phase of the manipulation state machine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// Waiting for the first observation (contact selection and classification).
+    Observe,
+    /// Free motion to the pre-grasp, then the straight approach.
+    Approach,
+    /// Closing the gripper on the contact.
+    Grasp,
+    /// Executing an articulation segment (H steps) under compliance.
+    Articulate,
+    /// Waiting for a re-observation and replan between segments.
+    Replan,
+    /// Opening the gripper.
+    Release,
+    /// Backing away from the part.
+    Retreat,
+    /// Finished.
+    Done,
+    /// Stopped by a reflex.
+    Fault,
+}
+
+impl Phase {
+    /// Compact code for the history ring.
+    pub fn code(&self) -> u8 {
+        *self as u8
+    }
+}
+
+/// What the tick reports.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum TickStatus {
+    /// Keep going.
+    Running,
+    /// The controller waits for [`Controller::service`].
+    NeedsService,
+    /// The episode finished.
+    Done,
+    /// A reflex stopped the arm.
+    Fault(Reflex),
+}
+
+/// Work the controller needs done outside the tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Pending {
+    /// Nothing.
+    None,
+    /// An observation and a prediction (for contact selection, or for a replan).
+    Observation,
+    /// A retreat plan after the release.
+    Retreat,
+}
+
+/// One replan, for the per-episode JSON log.
+#[derive(Debug, Clone, Serialize)]
+pub struct ReplanRecord {
+    /// Time of the observation [s].
+    pub time_s: f64,
+    /// Phase that asked for it.
+    pub phase: Phase,
+    /// Articulation estimate, if one was made.
+    pub estimate: Option<ArticulationEstimate>,
+    /// Predicted type.
+    pub kind: Option<ArticulationType>,
+    /// Selected grasp (first observation only).
+    pub grasp: Option<GraspCandidate>,
+    /// Masked points seen.
+    pub masked_points: usize,
+    /// Steps executed so far.
+    pub steps_done: usize,
+    /// Duration of the planned segment [s].
+    pub segment_s: f64,
+}
+
+/// A fault with the last cycles of state and command.
+#[derive(Debug, Clone, Serialize)]
+pub struct FaultReport {
+    /// The reflex.
+    pub reflex: Reflex,
+    /// Phase at the fault.
+    pub phase: Phase,
+    /// Time [s].
+    pub time_s: f64,
+    /// Human-readable context.
+    pub detail: String,
+    /// The last cycles, oldest first.
+    pub history: Vec<CycleRecord>,
+}
+
+/// How the tick drives the arm while following the track.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Drive {
+    /// Joint position servo on the reference (free motion).
+    Position,
+    /// Cartesian impedance in torque mode (holding the part).
+    Impedance,
+}
+
+/// A grasp option scored by (feasible articulation steps, joint-limit margin), with its
+/// pre-grasp and grasp configurations.
+type GraspChoice = ((usize, f64), GraspCandidate, [f64; DOF], [f64; DOF]);
+
+/// The FlowBot++ controller.
+pub struct Controller {
+    cfg: ControllerConfig,
+    robot: RobotDescription,
+    ik: IkSolver,
+    validator: CommandValidator,
+    history: History,
+    lifecycle: Lifecycle,
+    phase: Phase,
+    pending: Pending,
+    track: Track,
+    /// Fractional sample index into the track.
+    cursor: f64,
+    /// Playback rate (1 = as planned; ramps to 0 for a smooth stop).
+    rate: f64,
+    /// Start of a smooth stop [s].
+    stop_t0: Option<f64>,
+    drive: Drive,
+    jac: Matrix6xX<f64>,
+    gripper_m: f64,
+    phase_start_s: f64,
+    start_s: f64,
+    last_cmd: JointCommand<DOF>,
+    ref_q: [f64; DOF],
+    ref_qd: [f64; DOF],
+    ref_pose: Isometry3<f64>,
+    kind: Option<ArticulationType>,
+    estimate: Option<ArticulationEstimate>,
+    grasp: Option<GraspCandidate>,
+    steps_done: usize,
+    segment_steps: usize,
+    off_track_since: Option<f64>,
+    force_high_since: Option<f64>,
+    release_requested: bool,
+    /// Per-replan log (appended outside the tick).
+    pub replans: Vec<ReplanRecord>,
+    fault: Option<FaultReport>,
+    peak_force_n: f64,
+}
+
+const FINGER_OPEN_M: f64 = 0.020833;
+/// Duration of a smooth stop along the current segment [s].
+const STOP_TIME_S: f64 = 0.8;
+
+fn pose_of(w: &Waypoint) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::from(w.position),
+        UnitQuaternion::from_rotation_matrix(&w.rotation),
+    )
+}
+
+impl Controller {
+    /// Configure a controller for `robot`. The track holds up to `max_track_s` seconds.
+    pub fn configure(
+        robot: RobotDescription,
+        cfg: ControllerConfig,
+        max_track_s: f64,
+    ) -> Result<Self, super::config::ConfigError> {
+        cfg.validate()?;
+        let dt = 1.0 / cfg.rate_hz;
+        let nominal: [f64; DOF] = robot
+            .pose("neutral")
+            .map(|p| std::array::from_fn(|i| p[i]))
+            .unwrap_or([0.0; DOF]);
+        let ik = IkSolver::new(robot.chain.clone(), &robot.limits, nominal, cfg.ik);
+        let validator = CommandValidator::new(&robot.limits, dt);
+        let cap = (max_track_s * cfg.rate_hz).ceil() as usize + 16;
+        Ok(Controller {
+            ik,
+            validator,
+            history: History::default(),
+            lifecycle: Lifecycle::Inactive,
+            phase: Phase::Observe,
+            pending: Pending::None,
+            track: Track::with_capacity(dt, cap),
+            cursor: 0.0,
+            rate: 1.0,
+            stop_t0: None,
+            drive: Drive::Position,
+            jac: Matrix6xX::zeros(DOF),
+            gripper_m: FINGER_OPEN_M,
+            phase_start_s: 0.0,
+            start_s: 0.0,
+            last_cmd: JointCommand::hold([0.0; DOF], FINGER_OPEN_M),
+            ref_q: [0.0; DOF],
+            ref_qd: [0.0; DOF],
+            ref_pose: Isometry3::identity(),
+            kind: None,
+            estimate: None,
+            grasp: None,
+            steps_done: 0,
+            segment_steps: 0,
+            off_track_since: None,
+            force_high_since: None,
+            release_requested: false,
+            replans: Vec::new(),
+            fault: None,
+            peak_force_n: 0.0,
+            robot,
+            cfg,
+        })
+    }
+
+    /// Start driving from the measured state: hold it and ask for the first observation.
+    pub fn activate(&mut self, state: &JointState<DOF>) {
+        self.lifecycle = Lifecycle::Active;
+        self.phase = Phase::Observe;
+        self.pending = Pending::Observation;
+        self.ref_q = state.position_rad;
+        self.ref_qd = [0.0; DOF];
+        self.ref_pose = self
+            .robot
+            .chain
+            .forward(&state.position_rad)
+            .unwrap_or_else(|_| Isometry3::identity());
+        self.gripper_m = state.gripper_opening_m;
+        self.last_cmd = JointCommand::hold(state.position_rad, state.gripper_opening_m);
+        self.validator.reset(&state.position_rad);
+        self.start_s = state.time_s;
+        self.phase_start_s = state.time_s;
+        self.track.clear();
+        self.restart_track();
+        self.drive = Drive::Position;
+    }
+
+    fn restart_track(&mut self) {
+        self.cursor = 0.0;
+        self.rate = 1.0;
+        self.stop_t0 = None;
+    }
+
+    /// Reference at the fractional track position `c`: (q, qd scaled by the playback rate, pose).
+    fn sample(&self, c: f64) -> ([f64; DOF], [f64; DOF], Isometry3<f64>) {
+        let last = self.track.len() - 1;
+        let k = (c.floor() as usize).min(last);
+        let k1 = (k + 1).min(last);
+        let u = (c - k as f64).clamp(0.0, 1.0);
+        let (a, b) = (&self.track.q[k], &self.track.q[k1]);
+        let (va, vb) = (&self.track.qd[k], &self.track.qd[k1]);
+        let q = std::array::from_fn(|i| a[i] + (b[i] - a[i]) * u);
+        let qd = std::array::from_fn(|i| (va[i] + (vb[i] - va[i]) * u) * self.rate);
+        let pose = self.track.pose[k].lerp_slerp(&self.track.pose[k1], u);
+        (q, qd, pose)
+    }
+
+    /// Configuration.
+    pub fn config(&self) -> &ControllerConfig {
+        &self.cfg
+    }
+
+    /// Lifecycle state.
+    pub fn lifecycle(&self) -> Lifecycle {
+        self.lifecycle
+    }
+
+    /// Current phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Work the controller waits for.
+    pub fn pending(&self) -> Pending {
+        self.pending
+    }
+
+    /// The fault, if the controller faulted.
+    pub fn fault(&self) -> Option<&FaultReport> {
+        self.fault.as_ref()
+    }
+
+    /// Latest articulation estimate.
+    pub fn estimate(&self) -> Option<&ArticulationEstimate> {
+        self.estimate.as_ref()
+    }
+
+    /// Articulation steps executed.
+    pub fn steps_done(&self) -> usize {
+        self.steps_done
+    }
+
+    /// Largest unclamped compliance force seen [N].
+    pub fn peak_force_n(&self) -> f64 {
+        self.peak_force_n
+    }
+
+    /// The current reference pose of the end effector.
+    pub fn reference_pose(&self) -> &Isometry3<f64> {
+        &self.ref_pose
+    }
+
+    /// Ask the controller to finish: release the part at the end of the current tick.
+    pub fn request_release(&mut self) {
+        self.release_requested = true;
+    }
+
+    fn fault_now(&mut self, reflex: Reflex, time_s: f64, detail: String) {
+        self.lifecycle = Lifecycle::Faulted;
+        let phase = self.phase;
+        self.phase = Phase::Fault;
+        self.pending = Pending::None;
+        self.fault = Some(FaultReport {
+            reflex,
+            phase,
+            time_s,
+            detail,
+            history: self.history.to_vec(),
+        });
+    }
+
+    /// Raise a reflex from outside the tick (e.g. perception failed, plant fault).
+    pub fn raise(&mut self, reflex: Reflex, time_s: f64, detail: String) {
+        if self.lifecycle != Lifecycle::Faulted {
+            self.fault_now(reflex, time_s, detail);
+        }
+    }
+
+    // ----------------------------------------------------------------------------------------
+    // The tick (time-critical, allocation-free).
+    // ----------------------------------------------------------------------------------------
+
+    /// One control cycle: read `state`, update, return the command to write and the status.
+    pub fn tick(&mut self, state: &JointState<DOF>) -> (JointCommand<DOF>, TickStatus) {
+        let now = state.time_s;
+        if self.lifecycle != Lifecycle::Active {
+            // Inactive or faulted: hold the measured position, gripper unchanged.
+            let hold = JointCommand::hold(state.position_rad, self.gripper_m);
+            let status = match &self.fault {
+                Some(f) => TickStatus::Fault(f.reflex),
+                None => TickStatus::Done,
+            };
+            return (hold, status);
+        }
+        if now - self.start_s > self.cfg.timeout_s && self.phase != Phase::Done {
+            self.fault_now(
+                Reflex::Timeout {
+                    elapsed_s: now - self.start_s,
+                },
+                now,
+                "episode time limit".into(),
+            );
+            return (
+                JointCommand::hold(state.position_rad, self.gripper_m),
+                TickStatus::Fault(Reflex::Timeout {
+                    elapsed_s: now - self.start_s,
+                }),
+            );
+        }
+        let mut status = TickStatus::Running;
+        // Phase logic: advance along the track, switch phases that need no planning.
+        match self.phase {
+            Phase::Approach | Phase::Articulate | Phase::Retreat => {
+                if let Some(t0) = self.stop_t0 {
+                    let u = ((now - t0) / STOP_TIME_S).clamp(0.0, 1.0);
+                    self.rate = 1.0 - u * u * (3.0 - 2.0 * u);
+                }
+                let mut finished = self.track.is_empty();
+                if !finished {
+                    let (q, qd, pose) = self.sample(self.cursor);
+                    self.ref_q = q;
+                    self.ref_qd = qd;
+                    self.ref_pose = pose;
+                    self.cursor += self.rate;
+                    finished = self.cursor > (self.track.len() - 1) as f64
+                        || (self.stop_t0.is_some() && self.rate <= 1e-9);
+                }
+                if finished {
+                    self.ref_qd = [0.0; DOF];
+                    match self.phase {
+                        Phase::Approach => {
+                            self.phase = Phase::Grasp;
+                            self.phase_start_s = now;
+                            self.drive = Drive::Impedance;
+                            self.gripper_m = 0.0;
+                        }
+                        Phase::Articulate => {
+                            self.steps_done += self.segment_steps;
+                            self.segment_steps = 0;
+                            if self.release_requested || self.steps_done >= self.cfg.max_steps {
+                                self.phase = Phase::Release;
+                                self.phase_start_s = now;
+                                self.gripper_m = FINGER_OPEN_M;
+                            } else {
+                                self.phase = Phase::Replan;
+                                self.pending = Pending::Observation;
+                                self.phase_start_s = now;
+                            }
+                        }
+                        Phase::Retreat => {
+                            self.phase = Phase::Done;
+                        }
+                        _ => {}
+                    }
+                }
+            }
+            Phase::Grasp => {
+                if now - self.phase_start_s >= self.cfg.gripper_time_s {
+                    if state.gripper_opening_m < self.cfg.grasp_min_opening_m {
+                        let r = Reflex::GraspLost {
+                            opening_m: state.gripper_opening_m,
+                        };
+                        self.fault_now(r, now, "the gripper closed on nothing".into());
+                        return (
+                            JointCommand::hold(state.position_rad, FINGER_OPEN_M),
+                            TickStatus::Fault(r),
+                        );
+                    }
+                    self.phase = Phase::Replan;
+                    self.pending = Pending::Observation;
+                    self.phase_start_s = now;
+                }
+            }
+            Phase::Release => {
+                if now - self.phase_start_s >= self.cfg.gripper_time_s {
+                    self.pending = Pending::Retreat;
+                }
+            }
+            Phase::Observe | Phase::Replan | Phase::Done | Phase::Fault => {}
+        }
+        if self.release_requested && self.phase == Phase::Replan {
+            self.release_requested = false;
+            self.phase = Phase::Release;
+            self.pending = Pending::None;
+            self.phase_start_s = now;
+            self.gripper_m = FINGER_OPEN_M;
+        }
+        if self.release_requested && self.phase == Phase::Articulate && self.stop_t0.is_none() {
+            // Decelerate smoothly along the current segment; the release follows when it stops.
+            self.stop_t0 = Some(now);
+        }
+        // Grasp monitoring while holding.
+        if matches!(self.phase, Phase::Articulate | Phase::Replan)
+            && state.gripper_opening_m < self.cfg.grasp_min_opening_m
+        {
+            let r = Reflex::GraspLost {
+                opening_m: state.gripper_opening_m,
+            };
+            self.fault_now(r, now, "the part slipped out of the gripper".into());
+            return (
+                JointCommand::hold(state.position_rad, self.gripper_m),
+                TickStatus::Fault(r),
+            );
+        }
+        if self.pending != Pending::None {
+            status = TickStatus::NeedsService;
+        }
+        if self.phase == Phase::Done {
+            status = TickStatus::Done;
+        }
+        // Command.
+        let ref_qd = if matches!(
+            self.phase,
+            Phase::Approach | Phase::Articulate | Phase::Retreat
+        ) {
+            self.ref_qd
+        } else {
+            [0.0; DOF]
+        };
+        let mut cmd = JointCommand {
+            mode: CommandMode::Position,
+            position_rad: self.ref_q,
+            velocity_rad_s: ref_qd,
+            effort_nm: [0.0; DOF],
+            gripper_opening_m: self.gripper_m,
+        };
+        if self.drive == Drive::Impedance {
+            match self.impedance(state, &ref_qd) {
+                Ok((tau, force)) => {
+                    cmd.mode = CommandMode::Torque;
+                    cmd.effort_nm = tau;
+                    if force > self.peak_force_n {
+                        self.peak_force_n = force;
+                    }
+                    if force > self.cfg.impedance.force_reflex_n {
+                        let since = *self.force_high_since.get_or_insert(now);
+                        if now - since > self.cfg.impedance.force_reflex_time_s {
+                            let r = Reflex::ForceTooHigh { force_n: force };
+                            self.fault_now(
+                                r,
+                                now,
+                                "compliance force above the reflex level".into(),
+                            );
+                            return (
+                                JointCommand::hold(state.position_rad, self.gripper_m),
+                                TickStatus::Fault(r),
+                            );
+                        }
+                    } else {
+                        self.force_high_since = None;
+                    }
+                }
+                Err(r) => {
+                    self.fault_now(r, now, "compliance law failed".into());
+                    return (
+                        JointCommand::hold(state.position_rad, self.gripper_m),
+                        TickStatus::Fault(r),
+                    );
+                }
+            }
+            // No progress: the end effector is far from its reference for too long.
+            let err = match self.robot.chain.forward(&state.position_rad) {
+                Ok(x) => (x.translation.vector - self.ref_pose.translation.vector).norm(),
+                Err(_) => f64::INFINITY,
+            };
+            if err > self.cfg.no_progress_error_m {
+                let since = *self.off_track_since.get_or_insert(now);
+                if now - since > self.cfg.no_progress_time_s {
+                    let r = Reflex::NoProgress { error_m: err };
+                    self.fault_now(r, now, "the end effector stopped following the plan".into());
+                    return (
+                        JointCommand::hold(state.position_rad, self.gripper_m),
+                        TickStatus::Fault(r),
+                    );
+                }
+            } else {
+                self.off_track_since = None;
+            }
+        }
+        if let Err(r) = self.validator.validate(now, &cmd) {
+            self.fault_now(r, now, "command validation".into());
+            self.history.push(self.record(state, &cmd));
+            return (
+                JointCommand::hold(state.position_rad, self.gripper_m),
+                TickStatus::Fault(r),
+            );
+        }
+        self.last_cmd = cmd;
+        self.history.push(self.record(state, &cmd));
+        (cmd, status)
+    }
+
+    fn record(&self, state: &JointState<DOF>, cmd: &JointCommand<DOF>) -> CycleRecord {
+        CycleRecord {
+            time_s: state.time_s,
+            phase: self.phase.code(),
+            q: state.position_rad,
+            qd: state.velocity_rad_s,
+            effort: state.effort_nm,
+            cmd_q: cmd.position_rad,
+            cmd_qd: cmd.velocity_rad_s,
+            cmd_effort: cmd.effort_nm,
+            cmd_gripper_m: cmd.gripper_opening_m,
+        }
+    }
+
+    /// Cartesian impedance toward the reference pose; returns joint torques and the unclamped
+    /// force magnitude. Allocation-free.
+    fn impedance(
+        &mut self,
+        state: &JointState<DOF>,
+        ref_qd: &[f64; DOF],
+    ) -> Result<([f64; DOF], f64), Reflex> {
+        let imp = self.cfg.impedance;
+        let x = self
+            .robot
+            .chain
+            .jacobian_into(&state.position_rad, &mut self.jac)
+            .map_err(|_| Reflex::NotFinite { field: 0, joint: 0 })?;
+        let mut j = SMatrix::<f64, 6, DOF>::zeros();
+        for r in 0..6 {
+            for c in 0..DOF {
+                j[(r, c)] = self.jac[(r, c)];
+            }
+        }
+        let qd = SVector::<f64, DOF>::from_column_slice(&state.velocity_rad_s);
+        let qd_ref = SVector::<f64, DOF>::from_column_slice(ref_qd);
+        let twist = j * qd;
+        let twist_ref = j * qd_ref;
+        let (dp, dr) = pose_error(&x, &self.ref_pose);
+        let v: Vector3<f64> = twist.fixed_rows::<3>(0).into();
+        let w: Vector3<f64> = twist.fixed_rows::<3>(3).into();
+        let v_ref: Vector3<f64> = twist_ref.fixed_rows::<3>(0).into();
+        let w_ref: Vector3<f64> = twist_ref.fixed_rows::<3>(3).into();
+        let mut f = dp * imp.stiffness_n_m + (v_ref - v) * imp.damping_n_s_m;
+        let force = f.norm();
+        if force > imp.max_force_n {
+            f *= imp.max_force_n / force;
+        }
+        let mut m =
+            dr * imp.rotational_stiffness_nm_rad + (w_ref - w) * imp.rotational_damping_nm_s_rad;
+        let mn = m.norm();
+        if mn > imp.max_moment_nm {
+            m *= imp.max_moment_nm / mn;
+        }
+        let mut wrench = SVector::<f64, 6>::zeros();
+        wrench.fixed_rows_mut::<3>(0).copy_from(&f);
+        wrench.fixed_rows_mut::<3>(3).copy_from(&m);
+        let mut tau = j.transpose() * wrench;
+        // Null-space joint PD toward the reference configuration.
+        let jjt = j * j.transpose() + SMatrix::<f64, 6, 6>::identity() * 1e-4;
+        if let Some(inv) = jjt.try_inverse() {
+            let jpinv = j.transpose() * inv;
+            let null = SMatrix::<f64, DOF, DOF>::identity() - jpinv * j;
+            let q = SVector::<f64, DOF>::from_column_slice(&state.position_rad);
+            let q_ref = SVector::<f64, DOF>::from_column_slice(&self.ref_q);
+            tau +=
+                null * ((q_ref - q) * imp.null_stiffness_nm_rad - qd * imp.null_damping_nm_s_rad);
+        }
+        let mut out = [0.0; DOF];
+        for i in 0..DOF {
+            let lim = self.robot.limits.effort_nm[i] * 0.9;
+            out[i] = tau[i].clamp(-lim, lim);
+        }
+        Ok((out, force))
+    }
+
+    // ----------------------------------------------------------------------------------------
+    // Service (outside the tick; may allocate).
+    // ----------------------------------------------------------------------------------------
+
+    /// Do the pending work. `observe` renders an observation and runs perception; it is called
+    /// only when an observation is pending. Returns the reflex if the work failed.
+    pub fn service(
+        &mut self,
+        state: &JointState<DOF>,
+        perception: &mut dyn Perception,
+        input: Option<PerceptionInput<'_>>,
+    ) -> Result<(), Reflex> {
+        let now = state.time_s;
+        match self.pending {
+            Pending::None => Ok(()),
+            Pending::Retreat => {
+                self.pending = Pending::None;
+                // From the reference (not the measurement): the compliant reference stays continuous.
+                let x = self.ref_pose;
+                let back = x.rotation * Vector3::z() * -self.cfg.retreat_distance_m;
+                let to = Isometry3::from_parts(
+                    Translation3::from(x.translation.vector + back),
+                    x.rotation,
+                );
+                self.track.clear();
+                self.restart_track();
+                let path = line_path(&x, &to, 10);
+                let q_ref = self.ref_q;
+                match append_cartesian_path(
+                    &mut self.track,
+                    &mut self.ik,
+                    &path,
+                    &q_ref,
+                    &self.cfg.path,
+                    &self.robot.limits,
+                    self.cfg.path_limit_fraction,
+                ) {
+                    Ok(()) => {
+                        self.phase = Phase::Retreat;
+                        Ok(())
+                    }
+                    Err(e) => {
+                        // Retreat is best effort: stay where the part was released.
+                        let _ = e;
+                        self.phase = Phase::Done;
+                        Ok(())
+                    }
+                }
+            }
+            Pending::Observation => {
+                self.pending = Pending::None;
+                let Some(input) = input else {
+                    let r = Reflex::PerceptionFailed { code: 0 };
+                    self.fault_now(r, now, PerceptionError::NoObservation.to_string());
+                    return Err(r);
+                };
+                let pred = match perception
+                    .predict(&input)
+                    .and_then(|p| p.check_finite().map(|_| p))
+                {
+                    Ok(p) => p,
+                    Err(e) => {
+                        let code = if matches!(e, PerceptionError::NotFinite { .. }) {
+                            1
+                        } else {
+                            0
+                        };
+                        let r = Reflex::PerceptionFailed { code };
+                        self.fault_now(r, now, e.to_string());
+                        return Err(r);
+                    }
+                };
+                match self.phase {
+                    Phase::Observe => self.plan_grasp(state, &input, &pred),
+                    Phase::Replan => self.plan_segment(state, &input, &pred),
+                    _ => Ok(()),
+                }
+            }
+        }
+    }
+
+    fn kind_of(&mut self, pred: &Prediction) -> ArticulationType {
+        if self.kind.is_none() {
+            self.kind = pred.kind;
+        }
+        self.kind.unwrap_or(ArticulationType::Revolute)
+    }
+
+    fn plan_grasp(
+        &mut self,
+        state: &JointState<DOF>,
+        input: &PerceptionInput<'_>,
+        pred: &Prediction,
+    ) -> Result<(), Reflex> {
+        let now = state.time_s;
+        let kind = self.kind_of(pred);
+        let masked = input.mask.iter().filter(|m| **m).count();
+        let x = self
+            .robot
+            .chain
+            .forward(&state.position_rad)
+            .map_err(|_| Reflex::NotFinite { field: 0, joint: 0 })?;
+        let cam = Vector3::from(input.camera_position);
+        let grasp = match select_contact(
+            input.points,
+            &pred.flow,
+            input.mask,
+            &cam,
+            &x.rotation.to_rotation_matrix(),
+            &self.cfg.contact,
+        ) {
+            Ok(g) => g,
+            Err(e) => {
+                let r = Reflex::PerceptionFailed { code: 3 };
+                self.fault_now(r, now, e.to_string());
+                return Err(r);
+            }
+        };
+        // Seeds for the pre-grasp IK: current, named poses, a spread over the ranges.
+        let mut seeds: Vec<[f64; DOF]> = vec![state.position_rad];
+        seeds.extend(
+            self.robot
+                .poses
+                .values()
+                .map(|p| std::array::from_fn(|i| p[i])),
+        );
+        let lim = self.robot.limits.clone();
+        seeds.extend((0..24).map(|k| {
+            std::array::from_fn(|i| {
+                lim.position_min_rad[i]
+                    + (lim.position_max_rad[i] - lim.position_min_rad[i])
+                        * (((k * 7 + i * 13) % 17) as f64 + 0.5)
+                        / 17.0
+            })
+        }));
+        // Two equivalent jaw orientations and several arm configurations (the arm is redundant):
+        // keep the combination whose articulation path tracks furthest within the joint limits,
+        // then the one with the most joint-limit margin.
+        let mut best: Option<GraspChoice> = None;
+        // A round handle bar can be gripped from any direction around its axis: try a few yaws
+        // about the bar (edges: only the normal approach).
+        let yaws: &[f64] = if grasp.feature == crate::planning::contact::GraspFeature::Handle {
+            &[0.0, 0.4, -0.4, 0.8, -0.8]
+        } else {
+            &[0.0]
+        };
+        let candidates: Vec<(bool, f64)> = [false, true]
+            .iter()
+            .flat_map(|f| yaws.iter().map(move |y| (*f, *y)))
+            .collect();
+        for (flip, yaw) in candidates {
+            let mut g = grasp;
+            if flip {
+                g.jaw = -g.jaw;
+            }
+            if yaw != 0.0 {
+                let bar = g.jaw.cross(&g.approach);
+                let r =
+                    nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(bar), yaw);
+                g.approach = r * g.approach;
+                g.jaw = r * g.jaw;
+            }
+            let rot = g.rotation();
+            let grasp_pose = Isometry3::from_parts(
+                Translation3::from(g.grasp_point),
+                UnitQuaternion::from_rotation_matrix(&rot),
+            );
+            let pre_pose = Isometry3::from_parts(
+                Translation3::from(g.grasp_point - g.approach * self.cfg.pregrasp_distance_m),
+                grasp_pose.rotation,
+            );
+            let mut found: Vec<[f64; DOF]> = Vec::new();
+            for seed in &seeds {
+                let Ok(q_pre) = self.ik.solve(&pre_pose, seed) else {
+                    continue;
+                };
+                if found
+                    .iter()
+                    .any(|f| f.iter().zip(&q_pre).all(|(a, b)| (a - b).abs() < 0.05))
+                {
+                    continue;
+                }
+                found.push(q_pre);
+                // Where the straight approach actually ends: track the line from the pre-grasp.
+                let mut q_grasp = q_pre;
+                let mut reached = true;
+                for w in line_path(&pre_pose, &grasp_pose, 12) {
+                    let t = pose_of(&w);
+                    let mut ok = false;
+                    for _ in 0..200 {
+                        if let Ok((dp, dr)) = self.ik.track_step(&t, &mut q_grasp)
+                            && dp < 1e-5
+                            && dr < 1e-4
+                        {
+                            ok = true;
+                            break;
+                        }
+                    }
+                    reached &= ok;
+                }
+                if !reached {
+                    continue;
+                }
+                let steps = self.feasible_steps(&g, &q_grasp, kind, pred, input);
+                let margin = (0..DOF)
+                    .map(|i| {
+                        (q_grasp[i] - lim.position_min_rad[i])
+                            .min(lim.position_max_rad[i] - q_grasp[i])
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                let score = (steps, margin);
+                if best
+                    .as_ref()
+                    .is_none_or(|b| score.0 > b.0.0 || (score.0 == b.0.0 && score.1 > b.0.1))
+                {
+                    best = Some((score, g, q_pre, q_grasp));
+                }
+                if found.len() >= 4 {
+                    break;
+                }
+            }
+        }
+        let Some((_, g, q_pre, _)) = best else {
+            let r = Reflex::Unreachable { stage: 0 };
+            self.fault_now(
+                r,
+                now,
+                "no IK solution for the pre-grasp of either jaw orientation".into(),
+            );
+            return Err(r);
+        };
+        let rot = g.rotation();
+        let grasp_pose = Isometry3::from_parts(
+            Translation3::from(g.grasp_point),
+            UnitQuaternion::from_rotation_matrix(&rot),
+        );
+        let pre_pose = Isometry3::from_parts(
+            Translation3::from(g.grasp_point - g.approach * self.cfg.pregrasp_distance_m),
+            grasp_pose.rotation,
+        );
+        self.track.clear();
+        self.restart_track();
+        let res = append_joint_motion(
+            &mut self.track,
+            &self.ik,
+            &state.position_rad,
+            &state.velocity_rad_s,
+            &[0.0; DOF],
+            &q_pre,
+            &self.robot.limits,
+            &self.cfg.free_motion,
+        )
+        .and_then(|_| {
+            append_cartesian_path(
+                &mut self.track,
+                &mut self.ik,
+                &line_path(&pre_pose, &grasp_pose, 12),
+                &q_pre,
+                &self.cfg.path,
+                &self.robot.limits,
+                self.cfg.path_limit_fraction,
+            )
+        });
+        if let Err(e) = res {
+            let r = Reflex::Unreachable { stage: 1 };
+            self.fault_now(r, now, e.to_string());
+            return Err(r);
+        }
+        self.grasp = Some(g);
+        self.replans.push(ReplanRecord {
+            time_s: now,
+            phase: Phase::Observe,
+            estimate: None,
+            kind: Some(kind),
+            grasp: Some(g),
+            masked_points: masked,
+            steps_done: 0,
+            segment_s: self.track.duration_s(),
+        });
+        self.phase = Phase::Approach;
+        self.drive = Drive::Position;
+        self.gripper_m = FINGER_OPEN_M;
+        Ok(())
+    }
+
+    /// Rough count of articulation steps whose poses solve in IK from the grasp (plan time).
+    fn feasible_steps(
+        &mut self,
+        g: &GraspCandidate,
+        q_grasp: &[f64; DOF],
+        kind: ArticulationType,
+        pred: &Prediction,
+        input: &PerceptionInput<'_>,
+    ) -> usize {
+        let rot = g.rotation();
+        let path = match infer(
+            input.points,
+            &pred.flow,
+            &pred.projection,
+            input.mask,
+            kind,
+            &self.cfg.inference,
+        ) {
+            Ok(est) => self.articulation_path(&est, &g.grasp_point, &rot, self.total_steps(kind)),
+            Err(_) => return 0,
+        };
+        // Track the path the way execution does: warm-started DLS steps without null-space motion.
+        let mut q = *q_grasp;
+        for (i, w) in path.iter().enumerate() {
+            let target = pose_of(w);
+            let before = q;
+            let mut ok = false;
+            for _ in 0..200 {
+                match self.ik.track_step(&target, &mut q) {
+                    Ok((dp, dr)) if dp < 1e-5 && dr < 1e-4 => {
+                        ok = true;
+                        break;
+                    }
+                    Ok(_) => {}
+                    Err(_) => return i,
+                }
+            }
+            // A large joint jump between neighbouring waypoints means a singularity on the way.
+            if !ok || before.iter().zip(&q).any(|(a, b)| (a - b).abs() > 0.25) {
+                return i;
+            }
+        }
+        path.len()
+    }
+
+    fn total_steps(&self, kind: ArticulationType) -> usize {
+        match kind {
+            ArticulationType::Revolute => {
+                (self.cfg.goal_angle_rad / self.cfg.revolute_step_rad).ceil() as usize
+            }
+            ArticulationType::Prismatic => {
+                (self.cfg.goal_length_m / self.cfg.prismatic_step_m).ceil() as usize
+            }
+        }
+    }
+
+    fn articulation_path(
+        &self,
+        est: &ArticulationEstimate,
+        p: &Vector3<f64>,
+        rot: &nalgebra::Rotation3<f64>,
+        k: usize,
+    ) -> Vec<Waypoint> {
+        match est.kind {
+            ArticulationType::Revolute => revolute_trajectory(
+                p,
+                rot,
+                &est.axis,
+                &est.origin,
+                self.cfg.revolute_step_rad * k as f64,
+                k,
+            ),
+            ArticulationType::Prismatic => {
+                prismatic_trajectory(p, rot, &est.axis, self.cfg.prismatic_step_m * k as f64, k)
+            }
+        }
+    }
+
+    fn plan_segment(
+        &mut self,
+        state: &JointState<DOF>,
+        input: &PerceptionInput<'_>,
+        pred: &Prediction,
+    ) -> Result<(), Reflex> {
+        let now = state.time_s;
+        let kind = self.kind_of(pred);
+        let masked = input.mask.iter().filter(|m| **m).count();
+        // The grasp is rigidly attached: plan from the current reference pose.
+        let start_pose = self.ref_pose;
+        let p = start_pose.translation.vector;
+        let rot = start_pose.rotation.to_rotation_matrix();
+        let remaining = self.cfg.max_steps.saturating_sub(self.steps_done).max(1);
+        let (path, estimate, steps) = match self.cfg.policy {
+            Policy::FlowbotPp | Policy::ApOnly | Policy::OpenLoop => {
+                let mut icfg = self.cfg.inference;
+                if self.cfg.policy == Policy::ApOnly {
+                    icfg.mode = InferenceMode::ApOnly;
+                }
+                let est = match infer(
+                    input.points,
+                    &pred.flow,
+                    &pred.projection,
+                    input.mask,
+                    kind,
+                    &icfg,
+                ) {
+                    Ok(e) => e,
+                    Err(e) => {
+                        let r = Reflex::PerceptionFailed { code: 2 };
+                        self.fault_now(r, now, e.to_string());
+                        return Err(r);
+                    }
+                };
+                let k_total = self.total_steps(kind);
+                let h = if self.cfg.policy == Policy::OpenLoop {
+                    k_total
+                } else {
+                    self.cfg.horizon_steps
+                };
+                let h = h.min(remaining).max(1);
+                let full = self.articulation_path(&est, &p, &rot, k_total.max(h));
+                (full[..=h].to_vec(), Some(est), h)
+            }
+            Policy::Flowbot3d | Policy::NormalDirection => {
+                // One step along the flow (or the surface normal) at the point nearest the grasp.
+                let near = (0..input.points.len())
+                    .filter(|&i| input.mask[i])
+                    .min_by(|&a, &b| {
+                        (Vector3::from(input.points[a]) - p)
+                            .norm()
+                            .total_cmp(&(Vector3::from(input.points[b]) - p).norm())
+                    });
+                let Some(i) = near else {
+                    let r = Reflex::PerceptionFailed { code: 4 };
+                    self.fault_now(r, now, "no masked point near the grasp".into());
+                    return Err(r);
+                };
+                let dir = if self.cfg.policy == Policy::Flowbot3d {
+                    Vector3::from(pred.flow[i]).try_normalize(1e-9)
+                } else {
+                    crate::planning::contact::surface_normal(
+                        input.points,
+                        input.mask,
+                        i,
+                        &Vector3::from(input.camera_position),
+                    )
+                };
+                let Some(dir) = dir else {
+                    let r = Reflex::PerceptionFailed { code: 2 };
+                    self.fault_now(r, now, "zero flow at the grasp".into());
+                    return Err(r);
+                };
+                let step = match kind {
+                    ArticulationType::Revolute => self.cfg.revolute_step_rad * 0.5,
+                    ArticulationType::Prismatic => self.cfg.prismatic_step_m,
+                };
+                let step_m = if kind == ArticulationType::Revolute {
+                    step.max(0.02)
+                } else {
+                    step
+                };
+                (
+                    vec![
+                        Waypoint {
+                            position: p,
+                            rotation: rot,
+                        },
+                        Waypoint {
+                            position: p + dir * step_m,
+                            rotation: rot,
+                        },
+                    ],
+                    None,
+                    1,
+                )
+            }
+        };
+        self.track.clear();
+        self.restart_track();
+        let q_ref = self.ref_q;
+        if let Err(e) = append_cartesian_path(
+            &mut self.track,
+            &mut self.ik,
+            &path,
+            &q_ref,
+            &self.cfg.path,
+            &self.robot.limits,
+            self.cfg.path_limit_fraction,
+        ) {
+            let r = Reflex::Unreachable { stage: 2 };
+            self.fault_now(r, now, e.to_string());
+            return Err(r);
+        }
+        self.estimate = estimate.or(self.estimate);
+        self.segment_steps = steps;
+        self.replans.push(ReplanRecord {
+            time_s: now,
+            phase: Phase::Replan,
+            estimate,
+            kind: Some(kind),
+            grasp: None,
+            masked_points: masked,
+            steps_done: self.steps_done,
+            segment_s: self.track.duration_s(),
+        });
+        self.phase = Phase::Articulate;
+        self.drive = Drive::Impedance;
+        Ok(())
+    }
+}
