@@ -65,7 +65,7 @@ impl Default for CabinetParams {
             door_range_rad: std::f64::consts::FRAC_PI_2,
             handle_radius_m: 0.011,
             handle_standoff_m: 0.035,
-            plinth_m: 0.3,
+            plinth_m: 0.45,
             density_kg_m3: 600.0,
             door_damping: 0.5,
             door_frictionloss: 0.2,
@@ -74,8 +74,8 @@ impl Default for CabinetParams {
             door_hinge_positive_y: false,
             free_base: false,
             pose: Pose {
-                position_m: [1.1, -0.35, 0.0],
-                yaw_rad: 0.0,
+                position_m: [1.0, -0.6, 0.0],
+                yaw_rad: -0.5,
             },
         }
     }

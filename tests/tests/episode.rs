@@ -17,6 +17,12 @@ fn run(part: &str) -> flowbot_twin::episode::EpisodeResult {
     if let Some(f) = &r.fault {
         eprintln!("fault: {:?} in {:?}: {}", f.reflex, f.phase, f.detail);
     }
+    if let Some(g) = r.replans.first().and_then(|p| p.grasp) {
+        eprintln!(
+            "  grasp at {:?} approach {:?} jaw {:?} {:?}",
+            g.grasp_point, g.approach, g.jaw, g.feature
+        );
+    }
     for p in &r.replans {
         eprintln!(
             "  replan t={:.2} {:?} est {:?} steps {} seg {:.2}s",
@@ -30,10 +36,7 @@ fn run(part: &str) -> flowbot_twin::episode::EpisodeResult {
     r
 }
 
-/// Known open problem: the door opens to about 78 % (normalized distance ≈ 0.22) before the
-/// handle's path leaves the arm's reach; run with `--ignored` to see it.
 #[test]
-#[ignore]
 fn when_flowbot_pp_opens_the_door_with_oracle_perception_expect_success() {
     let r = run("door");
     assert!(
@@ -53,4 +56,63 @@ fn when_flowbot_pp_opens_the_drawer_with_oracle_perception_expect_success() {
         r.metrics.normalized_distance
     );
     assert_eq!(r.metrics.limit_violations, 0);
+}
+
+/// Placement search used to choose the default cabinet pose (prints; asserts nothing).
+#[test]
+#[ignore]
+fn search_cabinet_placement() {
+    use flowbot_twin::config::ObjectConfig;
+    let mut cases = vec![];
+    for plinth in [0.3, 0.45] {
+        for (x, y, yaw) in [
+            (1.1, -0.35, 0.0),
+            (1.2, -0.45, 0.0),
+            (1.0, -0.6, -0.5),
+            (1.15, -0.6, -0.3),
+            (1.0, -0.2, 0.3),
+            (1.25, -0.2, 0.0),
+            (1.1, -0.8, -0.7),
+        ] {
+            for left in [false, true] {
+                cases.push((
+                    plinth,
+                    x,
+                    if left { -y } else { y },
+                    if left { -yaw } else { yaw },
+                    left,
+                ));
+            }
+        }
+    }
+    for (plinth, x, y, yaw, left) in cases {
+        let mut scene = SceneConfig::default();
+        scene.task.part = "door".into();
+        if let ObjectConfig::Cabinet(c) = &mut scene.object {
+            c.pose.position_m = [x, y, 0.0];
+            c.pose.yaw_rad = yaw;
+            c.door_hinge_positive_y = left;
+            c.plinth_m = plinth;
+        }
+        let r = run_episode(
+            &scene,
+            &ControllerConfig::default(),
+            &EpisodeConfig {
+                keep_trace: false,
+                ..Default::default()
+            },
+        );
+        match r {
+            Ok(r) => eprintln!(
+                "PLACE plinth {plinth} x {x} y {y} yaw {yaw} left {left}: nd {:.3} fault {:?}",
+                r.metrics.normalized_distance,
+                r.metrics
+                    .fault
+                    .map(|f| f.chars().take(60).collect::<String>())
+            ),
+            Err(e) => {
+                eprintln!("PLACE plinth {plinth} x {x} y {y} yaw {yaw} left {left}: error {e}")
+            }
+        }
+    }
 }

@@ -104,8 +104,8 @@ impl Default for CameraConfig {
             cy_px: 119.5,
             // Beside the robot (to its right, slightly behind), looking at the cabinet front: the
             // arm passes between the camera and the object when it reaches.
-            position_m: [0.1, -1.15, 1.35],
-            look_at_m: [0.9, -0.35, 0.75],
+            position_m: [0.35, 0.65, 1.6],
+            look_at_m: [0.85, -0.55, 0.95],
             min_depth_m: 0.2,
             max_depth_m: 3.0,
         }

@@ -162,8 +162,24 @@ pub fn select_contact(
     if flow_of(cands[0]).norm() <= 0.0 {
         return Err(ContactError::ZeroFlow);
     }
-    let k = cfg.top_k.clamp(1, cands.len());
-    let top = &cands[..k];
+    // Candidates within 5 % of the largest flow are equally good for the motion (for a prismatic
+    // part: all of them); among those take the k nearest their centroid, so that the jaws close
+    // on the middle of the handle rather than on its end or a stand-off post.
+    let fmax = flow_of(cands[0]).norm();
+    let strong: Vec<usize> = cands
+        .iter()
+        .copied()
+        .filter(|&j| flow_of(j).norm() >= 0.95 * fmax)
+        .collect();
+    let centre = strong.iter().map(|&j| pts[j]).sum::<Vector3<f64>>() / strong.len() as f64;
+    let mut near = strong.clone();
+    near.sort_by(|a, b| {
+        (pts[*a] - centre)
+            .norm()
+            .total_cmp(&(pts[*b] - centre).norm())
+    });
+    let k = cfg.top_k.clamp(1, near.len());
+    let top = &near[..k];
     let contact = top.iter().map(|&j| pts[j]).sum::<Vector3<f64>>() / k as f64;
     let fmean = top.iter().map(|&j| flow_of(j)).sum::<Vector3<f64>>() / k as f64;
     let approach = -normal;

@@ -784,10 +784,13 @@ impl Controller {
         // keep the combination whose articulation path tracks furthest within the joint limits,
         // then the one with the most joint-limit margin.
         let mut best: Option<GraspChoice> = None;
-        // A round handle bar can be gripped from any direction around its axis: try a few yaws
-        // about the bar (edges: only the normal approach).
-        let yaws: &[f64] = if grasp.feature == crate::planning::contact::GraspFeature::Handle {
-            &[0.0, 0.4, -0.4, 0.8, -0.8]
+        // A round handle bar can be gripped from any direction around its axis: for revolute
+        // parts, whose grasp turns with the part, try a few yaws about the bar so the turn stays
+        // within reach (prismatic parts and edges: only the normal approach).
+        let yaws: &[f64] = if grasp.feature == crate::planning::contact::GraspFeature::Handle
+            && kind == ArticulationType::Revolute
+        {
+            &[0.0, 0.4, -0.4, 0.8, -0.8, 1.2, -1.2]
         } else {
             &[0.0]
         };
@@ -951,8 +954,14 @@ impl Controller {
             Ok(est) => self.articulation_path(&est, &g.grasp_point, &rot, self.total_steps(kind)),
             Err(_) => return 0,
         };
-        // Track the path the way execution does: warm-started DLS steps without null-space motion.
-        let mut q = *q_grasp;
+        self.reachable_prefix(q_grasp, &path)
+    }
+
+    /// Number of leading waypoints of `path` that can be tracked from `q_start` the way execution
+    /// does (warm-started DLS steps without null-space motion), stopping at a singularity (a large
+    /// joint jump between neighbouring waypoints).
+    fn reachable_prefix(&mut self, q_start: &[f64; DOF], path: &[Waypoint]) -> usize {
+        let mut q = *q_start;
         for (i, w) in path.iter().enumerate() {
             let target = pose_of(w);
             let before = q;
@@ -967,7 +976,6 @@ impl Controller {
                     Err(_) => return i,
                 }
             }
-            // A large joint jump between neighbouring waypoints means a singularity on the way.
             if !ok || before.iter().zip(&q).any(|(a, b)| (a - b).abs() > 0.25) {
                 return i;
             }
@@ -1107,13 +1115,30 @@ impl Controller {
                 )
             }
         };
+        // The goal is set beyond the open state: execute the reachable part of the segment; at the
+        // end of reach, finish instead of pushing on.
+        let q_ref = self.ref_q;
+        let reach = self.reachable_prefix(&q_ref, &path);
+        if reach < 2 {
+            if self.steps_done > 0 {
+                self.phase = Phase::Release;
+                self.phase_start_s = now;
+                self.gripper_m = FINGER_OPEN_M;
+                self.drive = Drive::Impedance;
+                return Ok(());
+            }
+            let r = Reflex::Unreachable { stage: 2 };
+            self.fault_now(r, now, "the first articulation step is out of reach".into());
+            return Err(r);
+        }
+        let steps = steps.min(reach - 1);
+        let path = &path[..reach.min(path.len())];
         self.track.clear();
         self.restart_track();
-        let q_ref = self.ref_q;
         if let Err(e) = append_cartesian_path(
             &mut self.track,
             &mut self.ik,
-            &path,
+            path,
             &q_ref,
             &self.cfg.path,
             &self.robot.limits,

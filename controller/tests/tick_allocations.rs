@@ -1,0 +1,123 @@
+//! The control tick allocates nothing after warm-up: a counting global allocator watches every
+//! tick through approach, grasp and articulation (service calls, which may allocate, excluded).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use flowbot_controller::articulation::ArticulationType;
+use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
+use flowbot_controller::runtime::{Controller, ControllerConfig, Phase, TickStatus};
+use flowbot_controller::{JointState, RobotDescription};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// A drawer front 0.75 m ahead with a horizontal handle, flow along −x (prismatic).
+struct FakeDrawer;
+
+fn drawer_cloud() -> (Vec<[f64; 3]>, Vec<bool>) {
+    let mut pts = Vec::new();
+    for iy in 0..30 {
+        for iz in 0..10 {
+            pts.push([0.75, -0.2 + iy as f64 * 0.0138, 0.95 + iz as f64 * 0.015]);
+        }
+    }
+    for iy in 0..20 {
+        pts.push([0.715, -0.09 + iy as f64 * 0.009, 1.02]);
+    }
+    let mask = vec![true; pts.len()];
+    (pts, mask)
+}
+
+impl Perception for FakeDrawer {
+    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
+        Ok(Prediction {
+            flow: vec![[-1.0, 0.0, 0.0]; input.points.len()],
+            projection: vec![[0.0; 3]; input.points.len()],
+            kind: Some(ArticulationType::Prismatic),
+        })
+    }
+    fn name(&self) -> &str {
+        "fake_drawer"
+    }
+}
+
+#[test]
+fn when_the_controller_ticks_through_a_whole_episode_expect_zero_allocations_per_tick() {
+    let robot =
+        RobotDescription::from_mjcf(flowbot_robots::sawyer::MJCF, "sawyer.xml", "sawyer").unwrap();
+    let q0: [f64; 7] = robot.pose("neutral").unwrap().try_into().unwrap();
+    let mut ctrl = Controller::configure(robot, ControllerConfig::default(), 60.0).unwrap();
+    let mut state = JointState {
+        position_rad: q0,
+        gripper_opening_m: 0.020833,
+        ..Default::default()
+    };
+    ctrl.activate(&state);
+    let (pts, mask) = drawer_cloud();
+    let mut fake = FakeDrawer;
+    let dt = 1e-3;
+    let (mut ticks, mut counted, mut allocs) = (0usize, 0usize, 0usize);
+    let mut phases = std::collections::BTreeSet::new();
+    while ticks < 40_000 {
+        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        let (cmd, status) = ctrl.tick(&state);
+        let after = ALLOCATIONS.load(Ordering::Relaxed);
+        if ticks > 10 {
+            allocs += after - before;
+            counted += 1;
+        }
+        phases.insert(format!("{:?}", ctrl.phase()));
+        match status {
+            TickStatus::Fault(r) => {
+                panic!("fault {r:?}: {:?}", ctrl.fault().map(|f| f.detail.clone()))
+            }
+            TickStatus::Done => break,
+            TickStatus::NeedsService => {
+                let input = PerceptionInput {
+                    points: &pts,
+                    mask: &mask,
+                    camera_position: [0.1, -1.0, 1.4],
+                };
+                ctrl.service(&state, &mut fake, Some(input)).unwrap();
+            }
+            TickStatus::Running => {}
+        }
+        // Perfect tracking of the reference; the gripper closes on a 22 mm handle.
+        state.time_s += dt;
+        state.position_rad = cmd.position_rad;
+        state.velocity_rad_s = cmd.velocity_rad_s;
+        state.gripper_opening_m = cmd.gripper_opening_m.max(0.011);
+        if ctrl.phase() == Phase::Articulate && ctrl.steps_done() >= 14 {
+            ctrl.request_release();
+        }
+        ticks += 1;
+    }
+    for p in ["Approach", "Grasp", "Articulate", "Release", "Retreat"] {
+        assert!(phases.contains(p), "phase {p} was never ticked: {phases:?}");
+    }
+    assert!(counted > 10_000, "only {counted} ticks counted");
+    assert!(
+        ALLOCATIONS.load(Ordering::Relaxed) > 100,
+        "the counting allocator is not in use"
+    );
+    assert_eq!(allocs, 0, "{allocs} allocations in {counted} ticks");
+}
