@@ -623,10 +623,19 @@ impl Twin {
             *t = t.clamp(-lim, lim);
         }
         self.torque = tau;
-        let g = self
+        let mut g = self
             .command
             .gripper_opening_m
             .clamp(0.0, flowbot_robots::sawyer::FINGER_TRAVEL_M);
+        let t = self.data.time();
+        if self.faults.gripper_slip_after_s.is_some_and(|t0| t >= t0) {
+            g = flowbot_robots::sawyer::FINGER_TRAVEL_M;
+        }
+        if self.faults.lock_part_after_s.is_some_and(|t0| t >= t0) {
+            let dof = self.data.model().jnt_dofadr()[self.parts[self.target].joint_id] as usize;
+            // SAFETY: only a scalar parameter of the model changes; the layout stays the same.
+            unsafe { self.data.model_mut().dof_frictionloss_mut()[dof] = 1e4 };
+        }
         let ctrl = self.data.ctrl_mut();
         for i in 0..ARM_DOF {
             ctrl[self.arm_act[i]] = tau[i];

@@ -78,7 +78,9 @@ impl Default for ImpedanceConfig {
             damping_n_s_m: 90.0,
             rotational_stiffness_nm_rad: 40.0,
             rotational_damping_nm_s_rad: 3.0,
-            max_force_n: 60.0,
+            // Well below the pads' friction capacity (2 pads × μ 1.5 × 20 N = 60 N), so a blocked part
+            // stops the arm (no-progress reflex) instead of pulling out of the grasp.
+            max_force_n: 25.0,
             max_moment_nm: 6.0,
             null_stiffness_nm_rad: 20.0,
             null_damping_nm_s_rad: 2.0,
@@ -116,6 +118,8 @@ pub struct ControllerConfig {
     pub gripper_time_s: f64,
     /// A closed gripper narrower than this holds nothing [m].
     pub grasp_min_opening_m: f64,
+    /// Change of the held gripper opening that counts as a lost grasp [m].
+    pub grasp_slip_m: f64,
     /// Tracking error that counts as "not following the plan" [m].
     pub no_progress_error_m: f64,
     /// How long the tracking error may exceed it [s].
@@ -153,6 +157,7 @@ impl Default for ControllerConfig {
             retreat_distance_m: 0.10,
             gripper_time_s: 0.6,
             grasp_min_opening_m: 0.002,
+            grasp_slip_m: 0.003,
             no_progress_error_m: 0.08,
             no_progress_time_s: 1.0,
             timeout_s: 90.0,

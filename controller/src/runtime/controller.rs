@@ -174,6 +174,8 @@ pub struct Controller {
     off_track_since: Option<f64>,
     force_high_since: Option<f64>,
     release_requested: bool,
+    /// Gripper opening measured when the grasp closed [m].
+    held_opening_m: f64,
     /// Per-replan log (appended outside the tick).
     pub replans: Vec<ReplanRecord>,
     fault: Option<FaultReport>,
@@ -235,6 +237,7 @@ impl Controller {
             off_track_since: None,
             force_high_since: None,
             release_requested: false,
+            held_opening_m: 0.0,
             replans: Vec::new(),
             fault: None,
             peak_force_n: 0.0,
@@ -446,6 +449,7 @@ impl Controller {
                             TickStatus::Fault(r),
                         );
                     }
+                    self.held_opening_m = state.gripper_opening_m;
                     self.phase = Phase::Replan;
                     self.pending = Pending::Observation;
                     self.phase_start_s = now;
@@ -470,8 +474,10 @@ impl Controller {
             self.stop_t0 = Some(now);
         }
         // Grasp monitoring while holding.
+        // The jaws close further when the part slips out, and open when the gripper lets go.
         if matches!(self.phase, Phase::Articulate | Phase::Replan)
-            && state.gripper_opening_m < self.cfg.grasp_min_opening_m
+            && (state.gripper_opening_m < self.cfg.grasp_min_opening_m
+                || (state.gripper_opening_m - self.held_opening_m).abs() > self.cfg.grasp_slip_m)
         {
             let r = Reflex::GraspLost {
                 opening_m: state.gripper_opening_m,

@@ -1,0 +1,117 @@
+//! Each reflex fires on its injected fault, stops the episode, and carries the last 50 cycles.
+
+use flowbot_controller::runtime::ControllerConfig;
+use flowbot_twin::config::ObjectConfig;
+use flowbot_twin::episode::{EpisodeConfig, EpisodeResult, run_episode};
+use flowbot_twin::{FaultInjection, SceneConfig};
+
+fn drawer_with(ep: EpisodeConfig, scene_edit: impl FnOnce(&mut SceneConfig)) -> EpisodeResult {
+    let mut scene = SceneConfig::default();
+    scene.task.part = "drawer".into();
+    scene_edit(&mut scene);
+    run_episode(
+        &scene,
+        &ControllerConfig::default(),
+        &EpisodeConfig {
+            keep_trace: false,
+            ..ep
+        },
+    )
+    .unwrap()
+}
+
+fn expect_reflex(r: &EpisodeResult, name: &str) {
+    let f = r
+        .fault
+        .as_ref()
+        .unwrap_or_else(|| panic!("no fault; metrics {:?}", r.metrics));
+    assert_eq!(f.reflex.name(), name, "got {:?}: {}", f.reflex, f.detail);
+    assert_eq!(
+        f.history.len(),
+        50,
+        "fault report must carry the last 50 cycles"
+    );
+    assert!(
+        f.history.windows(2).all(|w| w[1].time_s > w[0].time_s),
+        "history out of order"
+    );
+    assert!(!r.metrics.success);
+}
+
+#[test]
+fn when_perception_returns_nan_expect_perception_failed() {
+    let mut ep = EpisodeConfig::default();
+    ep.oracle_noise.inject_nan = true;
+    expect_reflex(&drawer_with(ep, |_| {}), "perception_failed");
+}
+
+#[test]
+fn when_observations_are_dropped_expect_perception_failed() {
+    let ep = EpisodeConfig {
+        faults: FaultInjection {
+            drop_observations_after_s: Some(0.0),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    expect_reflex(&drawer_with(ep, |_| {}), "perception_failed");
+}
+
+#[test]
+fn when_the_grasp_slips_while_articulating_expect_grasp_lost() {
+    // The drawer's articulation starts at about 4.5 s.
+    let ep = EpisodeConfig {
+        faults: FaultInjection {
+            gripper_slip_after_s: Some(6.0),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let r = drawer_with(ep, |_| {});
+    expect_reflex(&r, "grasp_lost");
+    assert!(r.fault.as_ref().unwrap().time_s >= 6.0);
+}
+
+#[test]
+fn when_the_part_joint_is_locked_expect_the_arm_stops_with_bounded_force() {
+    let ep = EpisodeConfig {
+        faults: FaultInjection {
+            lock_part_after_s: Some(0.0),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let r = drawer_with(ep, |_| {});
+    let f = r
+        .fault
+        .as_ref()
+        .expect("a locked joint must stop the episode");
+    assert!(
+        matches!(f.reflex.name(), "no_progress" | "force_too_high"),
+        "got {:?}",
+        f.reflex
+    );
+    assert_eq!(f.history.len(), 50);
+    assert!(
+        r.metrics.normalized_distance > 0.9,
+        "a locked drawer moved: {}",
+        r.metrics.normalized_distance
+    );
+    // Compliance: every commanded torque in the last cycles stayed within the effort limits.
+    let limits = [80.0, 80.0, 40.0, 40.0, 9.0, 9.0, 9.0];
+    for c in &f.history {
+        for (t, l) in c.cmd_effort.iter().zip(limits) {
+            assert!(t.abs() <= l, "torque {t} above {l}");
+        }
+    }
+}
+
+#[test]
+fn when_the_object_is_out_of_reach_expect_unreachable() {
+    let r = drawer_with(EpisodeConfig::default(), |s| {
+        if let ObjectConfig::Cabinet(c) = &mut s.object {
+            c.pose.position_m = [2.4, -0.6, 0.0];
+        }
+    });
+    expect_reflex(&r, "unreachable");
+}
