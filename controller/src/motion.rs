@@ -521,7 +521,8 @@ pub fn append_cartesian_path(
         if ratio <= limit_fraction {
             return Ok(());
         }
-        if attempt == 4 {
+        // Far above the limits means a singularity on the path, which slowing down cannot fix.
+        if attempt == 4 || ratio > 3.0 * limit_fraction {
             return Err(MotionError::LimitExceeded {
                 what,
                 joint,

@@ -36,7 +36,11 @@ enum Command {
     Observe(commands::observe::ObserveCmd),
     /// Print the embedded default scene configuration as TOML.
     Config(commands::config::ConfigCmd),
-    /// Measure physics step, observation and label times (prints figures).
+    /// Run one closed-loop episode: trace CSV, per-replan estimates JSON, summary.
+    Run(commands::run::RunCmd),
+    /// Evaluate policies over parts and seeded scene variations (parallel, resumable).
+    Eval(commands::eval::EvalCmd),
+    /// Measure physics step, observation, label and control-tick times (prints figures).
     Bench(commands::bench::BenchCmd),
 }
 
@@ -52,6 +56,8 @@ fn main() -> Result<()> {
         Command::Scene(c) => c.run(),
         Command::Observe(c) => c.run(),
         Command::Config(c) => c.run(),
+        Command::Run(c) => c.run(),
+        Command::Eval(c) => c.run(),
         Command::Bench(c) => c.run(),
     }
 }

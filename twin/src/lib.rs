@@ -20,6 +20,7 @@ pub mod output;
 pub mod perception;
 pub mod scene;
 pub mod twin;
+pub mod variation;
 mod xml;
 
 pub use config::SceneConfig;

@@ -796,7 +796,7 @@ impl Controller {
         let yaws: &[f64] = if grasp.feature == crate::planning::contact::GraspFeature::Handle
             && kind == ArticulationType::Revolute
         {
-            &[0.0, 0.4, -0.4, 0.8, -0.8, 1.2, -1.2]
+            &[0.0, 0.3, -0.3, 0.6, -0.6]
         } else {
             &[0.0]
         };
@@ -1137,22 +1137,41 @@ impl Controller {
             self.fault_now(r, now, "the first articulation step is out of reach".into());
             return Err(r);
         }
-        let steps = steps.min(reach - 1);
-        let path = &path[..reach.min(path.len())];
-        self.track.clear();
-        self.restart_track();
-        if let Err(e) = append_cartesian_path(
-            &mut self.track,
-            &mut self.ik,
-            path,
-            &q_ref,
-            &self.cfg.path,
-            &self.robot.limits,
-            self.cfg.path_limit_fraction,
-        ) {
-            let r = Reflex::Unreachable { stage: 2 };
-            self.fault_now(r, now, e.to_string());
-            return Err(r);
+        let mut steps = steps.min(reach - 1);
+        // A segment that cannot be time-parameterised within the joint limits (a singularity on
+        // the way) is shortened; at the end of what can be executed, finish instead.
+        loop {
+            let sub = &path[..(steps + 1).min(path.len())];
+            self.track.clear();
+            self.restart_track();
+            match append_cartesian_path(
+                &mut self.track,
+                &mut self.ik,
+                sub,
+                &q_ref,
+                &self.cfg.path,
+                &self.robot.limits,
+                self.cfg.path_limit_fraction,
+            ) {
+                Ok(()) => break,
+                Err(e) if steps > 1 => {
+                    let _ = e;
+                    steps /= 2;
+                }
+                Err(e) => {
+                    self.track.clear();
+                    if self.steps_done > 0 {
+                        self.phase = Phase::Release;
+                        self.phase_start_s = now;
+                        self.gripper_m = FINGER_OPEN_M;
+                        self.drive = Drive::Impedance;
+                        return Ok(());
+                    }
+                    let r = Reflex::Unreachable { stage: 2 };
+                    self.fault_now(r, now, e.to_string());
+                    return Err(r);
+                }
+            }
         }
         self.estimate = estimate.or(self.estimate);
         self.segment_steps = steps;

@@ -2,7 +2,10 @@
 
 pub mod bench;
 pub mod config;
+pub mod episode_args;
+pub mod eval;
 pub mod observe;
+pub mod run;
 pub mod scene;
 
 use anyhow::{Context, Result};

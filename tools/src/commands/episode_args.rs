@@ -1,0 +1,103 @@
+//! Options shared by `run` and `eval`.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use flowbot_controller::runtime::{ControllerConfig, Policy};
+use flowbot_twin::episode::EpisodeConfig;
+
+/// Parse a policy name.
+pub fn parse_policy(s: &str) -> Result<Policy, String> {
+    Policy::ALL
+        .iter()
+        .copied()
+        .find(|p| p.name() == s)
+        .ok_or_else(|| {
+            format!(
+                "unknown policy '{s}'; expected one of {}",
+                Policy::ALL.map(|p| p.name()).join(", ")
+            )
+        })
+}
+
+/// Controller and episode options.
+#[derive(Debug, Clone, Args)]
+pub struct EpisodeArgs {
+    /// Controller configuration (TOML, fields of `ControllerConfig`); flags below override it.
+    #[arg(long, value_name = "FILE")]
+    pub controller_config: Option<PathBuf>,
+    /// MPC horizon H (steps executed between re-observations).
+    #[arg(long)]
+    pub horizon: Option<usize>,
+    /// Revolute step size φ_g/K [deg].
+    #[arg(long)]
+    pub revolute_step_deg: Option<f64>,
+    /// Prismatic step size l_g/K [m].
+    #[arg(long)]
+    pub prismatic_step_m: Option<f64>,
+    /// Perception latency in simulated time [s].
+    #[arg(long, default_value_t = 0.1)]
+    pub latency_s: f64,
+    /// Noisy oracle: angular noise on f and r (standard deviation) [deg].
+    #[arg(long, default_value_t = 0.0)]
+    pub noise_deg: f64,
+    /// Noisy oracle: fraction of masked points with wrong-part predictions.
+    #[arg(long, default_value_t = 0.0)]
+    pub wrong_part: f64,
+}
+
+impl EpisodeArgs {
+    /// The controller configuration for `policy`.
+    pub fn controller(&self, policy: Policy) -> Result<ControllerConfig> {
+        let mut c = match &self.controller_config {
+            Some(p) => {
+                let text = std::fs::read_to_string(p)
+                    .with_context(|| format!("reading {}", p.display()))?;
+                toml::from_str::<ControllerConfig>(&text)
+                    .with_context(|| format!("controller config {}", p.display()))?
+            }
+            None => ControllerConfig::default(),
+        };
+        c.policy = policy;
+        if let Some(h) = self.horizon {
+            c.horizon_steps = h;
+        }
+        if let Some(d) = self.revolute_step_deg {
+            c.revolute_step_rad = d.to_radians();
+        }
+        if let Some(m) = self.prismatic_step_m {
+            c.prismatic_step_m = m;
+        }
+        c.validate().context("controller configuration")?;
+        Ok(c)
+    }
+
+    /// The episode configuration for `seed`.
+    pub fn episode(&self, seed: u64, keep_trace: bool) -> Result<EpisodeConfig> {
+        anyhow::ensure!(
+            self.latency_s.is_finite() && self.latency_s >= 0.0,
+            "--latency-s {}: must be ≥ 0",
+            self.latency_s
+        );
+        anyhow::ensure!(
+            self.noise_deg.is_finite() && self.noise_deg >= 0.0,
+            "--noise-deg {}: must be ≥ 0",
+            self.noise_deg
+        );
+        anyhow::ensure!(
+            (0.0..=1.0).contains(&self.wrong_part),
+            "--wrong-part {}: must be within 0 … 1",
+            self.wrong_part
+        );
+        let mut e = EpisodeConfig {
+            perception_latency_s: self.latency_s,
+            keep_trace,
+            ..Default::default()
+        };
+        e.oracle_noise.angular_sigma_rad = self.noise_deg.to_radians();
+        e.oracle_noise.wrong_part_fraction = self.wrong_part;
+        e.oracle_noise.seed = seed;
+        Ok(e)
+    }
+}

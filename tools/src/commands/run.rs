@@ -1,0 +1,103 @@
+//! `flowbot run`: one closed-loop episode.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use flowbot_controller::runtime::Policy;
+use flowbot_twin::episode::run_episode;
+use flowbot_twin::variation::varied_scene;
+use serde_json::json;
+
+use super::episode_args::{EpisodeArgs, parse_policy};
+use crate::SceneArgs;
+
+/// Run one episode and write its trace, replans and summary.
+///
+/// Writes into OUT: trace.csv (one row per control tick: time, phase, joints, commands, grasp-site
+/// position, part joint value and velocity, gripper opening), replans.json (per-replan articulation
+/// estimates and grasp), fault.json (when a reflex fired: the last 50 cycles), summary.json.
+#[derive(Debug, Args)]
+pub struct RunCmd {
+    #[command(flatten)]
+    scene: SceneArgs,
+    #[command(flatten)]
+    episode: EpisodeArgs,
+    /// Policy: flowbot_pp, ap_only, flowbot3d, open_loop, normal_direction.
+    #[arg(long, default_value = "flowbot_pp", value_parser = parse_policy)]
+    policy: Policy,
+    /// Scene variation seed (0: the scene exactly as configured).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output folder.
+    #[arg(long, short, default_value = "out/run")]
+    out: PathBuf,
+}
+
+impl RunCmd {
+    /// Run the command.
+    pub fn run(self) -> Result<()> {
+        let base = super::load_config(&self.scene)?;
+        let scene = varied_scene(&base, self.seed);
+        let ctrl = self.episode.controller(self.policy)?;
+        let ep = self.episode.episode(self.seed, true)?;
+        let r = run_episode(&scene, &ctrl, &ep)?;
+        std::fs::create_dir_all(&self.out)
+            .with_context(|| format!("creating {}", self.out.display()))?;
+        let path = self.out.join("trace.csv");
+        let mut w = std::io::BufWriter::new(
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
+        );
+        let mut header = vec!["time_s".to_string(), "phase".into()];
+        for p in ["q", "cmd_q", "cmd_effort"] {
+            header.extend((0..7).map(|i| format!("{p}{i}")));
+        }
+        header.extend(["ee_x", "ee_y", "ee_z", "part_q", "part_qd", "gripper_m"].map(String::from));
+        writeln!(w, "{}", header.join(","))?;
+        for t in &r.trace {
+            let mut row = vec![format!("{:.3}", t.time_s), t.phase.to_string()];
+            row.extend(
+                t.q.iter()
+                    .chain(&t.cmd_q)
+                    .chain(&t.cmd_effort)
+                    .chain(&t.ee)
+                    .chain([t.part_q, t.part_qd, t.gripper_m].iter())
+                    .map(|v| format!("{v:.6}")),
+            );
+            writeln!(w, "{}", row.join(","))?;
+        }
+        w.flush()?;
+        std::fs::write(
+            self.out.join("replans.json"),
+            serde_json::to_string_pretty(&r.replans)?,
+        )?;
+        if let Some(f) = &r.fault {
+            std::fs::write(
+                self.out.join("fault.json"),
+                serde_json::to_string_pretty(f)?,
+            )?;
+        }
+        let summary = json!({
+            "policy": self.policy.name(),
+            "part": scene.task.part,
+            "seed": self.seed,
+            "horizon": ctrl.horizon_steps,
+            "metrics": r.metrics,
+            "files": ["trace.csv", "replans.json", "summary.json"],
+        });
+        let text = serde_json::to_string_pretty(&summary)?;
+        std::fs::write(self.out.join("summary.json"), &text)?;
+        println!("{text}");
+        println!(
+            "wrote {}/{{trace.csv, replans.json, summary.json{}}}",
+            self.out.display(),
+            if r.fault.is_some() {
+                ", fault.json"
+            } else {
+                ""
+            }
+        );
+        Ok(())
+    }
+}
