@@ -46,6 +46,10 @@ pub struct EvalCmd {
     fresh: bool,
 }
 
+/// Per (policy, part) totals: episodes, Σ normalized distance, successes, limit violations,
+/// Σ wall time.
+type Agg = (usize, f64, usize, usize, f64);
+
 /// One finished episode.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct Row {
@@ -195,7 +199,7 @@ impl EvalCmd {
         }
         std::fs::write(self.out.join("results.csv"), csv)?;
         // Aggregates.
-        let mut agg: BTreeMap<(String, String), (usize, f64, usize, usize, f64)> = BTreeMap::new();
+        let mut agg: BTreeMap<(String, String), Agg> = BTreeMap::new();
         for r in &done {
             let e = agg.entry((r.policy.clone(), r.part.clone())).or_default();
             e.0 += 1;
@@ -206,7 +210,7 @@ impl EvalCmd {
         }
         let parts: Vec<String> = self.parts.clone();
         let policies: Vec<String> = self.policies.iter().map(|p| p.name().to_string()).collect();
-        let cell = |p: &str, part: &str, f: &dyn Fn(&(usize, f64, usize, usize, f64)) -> String| {
+        let cell = |p: &str, part: &str, f: &dyn Fn(&Agg) -> String| {
             agg.get(&(p.to_string(), part.to_string()))
                 .map(f)
                 .unwrap_or_else(|| "—".into())
