@@ -16,7 +16,15 @@ fn tmp(tag: &str) -> PathBuf {
 
 #[test]
 fn when_help_is_asked_for_any_subcommand_expect_usage_text() {
-    for sub in [&[][..], &["scene"], &["observe"], &["config"], &["bench"]] {
+    for sub in [
+        &[][..],
+        &["scene"],
+        &["observe"],
+        &["config"],
+        &["bench"],
+        &["run"],
+        &["eval"],
+    ] {
         let out = flowbot().args(sub).arg("--help").output().unwrap();
         assert!(out.status.success(), "{sub:?} --help failed");
         let text = String::from_utf8_lossy(&out.stdout);
@@ -113,5 +121,76 @@ fn when_config_file_has_a_bad_value_expect_nonzero_exit_and_message_naming_the_f
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("observation.num_points"), "{err}");
     assert!(!dir.join("o").exists(), "no outputs on a bad config");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn when_run_executes_one_episode_expect_trace_replans_and_summary() {
+    let dir = tmp("run");
+    let out = flowbot()
+        .args(["run", "--part", "drawer", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["metrics"]["success"], true, "{summary}");
+    let trace = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
+    let mut lines = trace.lines();
+    assert!(lines.next().unwrap().starts_with("time_s,phase,q0"));
+    assert!(lines.count() > 5000, "trace too short");
+    let replans: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("replans.json")).unwrap()).unwrap();
+    assert!(replans.as_array().unwrap().len() >= 2);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn when_eval_is_interrupted_and_rerun_expect_it_resumes_without_repeating_episodes() {
+    let dir = tmp("eval");
+    let args = |seeds: &str| {
+        let mut c = flowbot();
+        c.args([
+            "eval",
+            "--parts",
+            "drawer",
+            "--policies",
+            "flowbot_pp",
+            "--seeds",
+            seeds,
+            "--out",
+        ])
+        .arg(&dir);
+        c
+    };
+    let first = args("1").output().unwrap();
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let second = args("2").output().unwrap();
+    assert!(
+        second.status.success(),
+        "{}",
+        String::from_utf8_lossy(&second.stderr)
+    );
+    let text = String::from_utf8_lossy(&second.stdout);
+    assert!(text.contains("1 episodes to run (1 already in"), "{text}");
+    let lines = std::fs::read_to_string(dir.join("results.jsonl"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(lines, 2);
+    let table = std::fs::read_to_string(dir.join("table.md")).unwrap();
+    assert!(
+        table.contains("| flowbot_pp |") && table.contains("Success rate"),
+        "{table}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

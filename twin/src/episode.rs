@@ -121,6 +121,9 @@ pub struct EpisodeResult {
     pub replans: Vec<ReplanRecord>,
     /// Fault with the last cycles, if the controller faulted.
     pub fault: Option<FaultReport>,
+    /// Wall-clock duration of every controller tick (no physics, no perception) [ns].
+    #[serde(skip)]
+    pub tick_ns: Vec<u64>,
 }
 
 /// Normalized distance of the paper's appendix.
@@ -165,11 +168,14 @@ pub fn run_episode(
         0.005
     };
     let mut replans = 0usize;
+    let mut tick_ns = Vec::with_capacity(64 * 1024);
     loop {
         if let PlantStatus::Fault { reason } = Plant::read(&mut twin, &mut state) {
             ctrl.raise(Reflex::PlantFault, state.time_s, reason);
         }
+        let t_tick = Instant::now();
         let (cmd, status) = ctrl.tick(&state);
+        tick_ns.push(t_tick.elapsed().as_nanos() as u64);
         match Plant::write(&mut twin, &cmd) {
             PlantStatus::Ok => {}
             PlantStatus::CommandRejected { field, reason } => ctrl.raise(
@@ -324,5 +330,6 @@ pub fn run_episode(
         trace,
         replans: ctrl.replans.clone(),
         fault,
+        tick_ns,
     })
 }

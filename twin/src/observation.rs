@@ -82,21 +82,27 @@ pub fn farthest_point_sampling(points: &[[f64; 3]], n: usize, start: usize) -> V
     if len <= n {
         return (0..len).collect();
     }
+    // Structure-of-arrays in f32: the inner loop vectorises; distances are only compared.
+    let xs: Vec<f32> = points.iter().map(|p| p[0] as f32).collect();
+    let ys: Vec<f32> = points.iter().map(|p| p[1] as f32).collect();
+    let zs: Vec<f32> = points.iter().map(|p| p[2] as f32).collect();
+    let mut dist = vec![f32::INFINITY; len];
     let mut chosen = Vec::with_capacity(n);
-    let mut dist = vec![f64::INFINITY; len];
     let mut cur = start.min(len - 1);
     for _ in 0..n {
         chosen.push(cur);
-        let c = points[cur];
+        let (cx, cy, cz) = (xs[cur], ys[cur], zs[cur]);
+        for i in 0..len {
+            let d = (xs[i] - cx) * (xs[i] - cx)
+                + (ys[i] - cy) * (ys[i] - cy)
+                + (zs[i] - cz) * (zs[i] - cz);
+            dist[i] = dist[i].min(d);
+        }
         let mut best = 0usize;
-        let mut best_d = -1.0;
-        for (i, p) in points.iter().enumerate() {
-            let d = (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
-            if d < dist[i] {
-                dist[i] = d;
-            }
-            if dist[i] > best_d {
-                best_d = dist[i];
+        let mut best_d = f32::NEG_INFINITY;
+        for (i, d) in dist.iter().enumerate() {
+            if *d > best_d {
+                best_d = *d;
                 best = i;
             }
         }

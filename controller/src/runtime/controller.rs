@@ -804,7 +804,8 @@ impl Controller {
             .iter()
             .flat_map(|f| yaws.iter().map(move |y| (*f, *y)))
             .collect();
-        for (flip, yaw) in candidates {
+        let full = self.total_steps(kind) + 1;
+        'search: for (flip, yaw) in candidates {
             let mut g = grasp;
             if flip {
                 g.jaw = -g.jaw;
@@ -870,6 +871,9 @@ impl Controller {
                     .is_none_or(|b| score.0 > b.0.0 || (score.0 == b.0.0 && score.1 > b.0.1))
                 {
                     best = Some((score, g, q_pre, q_grasp));
+                }
+                if score.0 >= full {
+                    break 'search;
                 }
                 if found.len() >= 4 {
                     break;

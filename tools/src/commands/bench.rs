@@ -113,6 +113,38 @@ impl BenchCmd {
             obs.candidates,
             obs.mask.iter().filter(|m| **m).count()
         );
+
+        // Closed loop: one FlowBot++ episode; tick time without physics, and the episode's wall
+        // time against pure physics stepping of the same simulated time.
+        let ctrl = flowbot_controller::runtime::ControllerConfig::default();
+        let ep = flowbot_twin::episode::EpisodeConfig {
+            keep_trace: false,
+            ..Default::default()
+        };
+        let r = flowbot_twin::episode::run_episode(&cfg, &ctrl, &ep)?;
+        stats(
+            "controller tick (no physics)",
+            1e-3,
+            "us",
+            r.tick_ns.iter().map(|n| *n as f64).collect(),
+        );
+        let mut phys = Twin::new(&cfg)?;
+        let q = phys.arm_qpos();
+        phys.set_command(&JointCommand::hold(q, 0.02))?;
+        let steps = (r.metrics.sim_time_s / phys.timestep_s()).round() as usize;
+        let t = Instant::now();
+        phys.step_n(steps)?;
+        let pure = t.elapsed().as_secs_f64();
+        println!(
+            "{:<28} {:.3} s wall for {:.2} s simulated ({} replans, success {}); pure physics of the same time {:.3} s; ratio {:.2}",
+            "episode (flowbot_pp)",
+            r.metrics.wall_time_s,
+            r.metrics.sim_time_s,
+            r.metrics.replans,
+            r.metrics.success,
+            pure,
+            r.metrics.wall_time_s / pure
+        );
         Ok(())
     }
 }
