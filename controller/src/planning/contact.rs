@@ -220,8 +220,9 @@ pub fn select_contact(
     })
 }
 
-/// Unit surface normal at point `i` from its masked neighbours within 3 cm (PCA), oriented
-/// toward `camera`. `None` with fewer than three neighbours.
+/// Unit surface normal at point `i` from its 40 nearest masked neighbours (PCA; wide enough that a
+/// handle does not dominate the part's surface), oriented toward
+/// `camera`. `None` with fewer than three masked points.
 pub fn surface_normal(
     points: &[[f64; 3]],
     mask: &[bool],
@@ -229,14 +230,15 @@ pub fn surface_normal(
     camera: &Vector3<f64>,
 ) -> Option<Vector3<f64>> {
     let c = Vector3::from(points[i]);
-    let nb: Vec<Vector3<f64>> = (0..points.len())
+    let mut nb: Vec<Vector3<f64>> = (0..points.len())
         .filter(|&j| mask[j])
         .map(|j| Vector3::from(points[j]))
-        .filter(|p| (p - c).norm() < 0.03)
         .collect();
     if nb.len() < 3 {
         return None;
     }
+    nb.sort_by(|a, b| (a - c).norm_squared().total_cmp(&(b - c).norm_squared()));
+    nb.truncate(40);
     let (m, vecs, vals) = pca(&nb);
     let k = (0..3).min_by(|a, b| vals[*a].total_cmp(&vals[*b]))?;
     let mut n: Vector3<f64> = vecs.column(k).into();

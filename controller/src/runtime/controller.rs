@@ -1097,7 +1097,15 @@ impl Controller {
                 };
                 let Some(dir) = dir else {
                     let r = Reflex::PerceptionFailed { code: 2 };
-                    self.fault_now(r, now, "zero flow at the grasp".into());
+                    self.fault_now(
+                        r,
+                        now,
+                        if self.cfg.policy == Policy::Flowbot3d {
+                            "zero flow at the grasp".into()
+                        } else {
+                            "no surface normal at the grasp".into()
+                        },
+                    );
                     return Err(r);
                 };
                 let step = match kind {
