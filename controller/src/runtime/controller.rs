@@ -971,22 +971,41 @@ impl Controller {
     /// does (warm-started DLS steps without null-space motion), stopping at a singularity (a large
     /// joint jump between neighbouring waypoints).
     fn reachable_prefix(&mut self, q_start: &[f64; DOF], path: &[Waypoint]) -> usize {
+        // DLS is path-dependent in the null space: follow the path in small increments, as the
+        // 1 ms samples of execution do, so the check ends in the configuration execution reaches.
+        const SUBSTEPS: usize = 25;
         let mut q = *q_start;
-        for (i, w) in path.iter().enumerate() {
-            let target = pose_of(w);
+        for i in 0..path.len() {
             let before = q;
-            let mut ok = false;
-            for _ in 0..200 {
-                match self.ik.track_step(&target, &mut q) {
-                    Ok((dp, dr)) if dp < 1e-5 && dr < 1e-4 => {
-                        ok = true;
-                        break;
+            let to = pose_of(&path[i]);
+            let from = if i == 0 { to } else { pose_of(&path[i - 1]) };
+            let n = if i == 0 { 1 } else { SUBSTEPS };
+            for k in 1..=n {
+                let target = from.lerp_slerp(&to, k as f64 / n as f64);
+                let mut ok = false;
+                for _ in 0..100 {
+                    match self.ik.track_step(&target, &mut q) {
+                        Ok((dp, dr)) if dp < 1e-6 && dr < 1e-5 => {
+                            ok = true;
+                            break;
+                        }
+                        Ok(_) => {}
+                        Err(_) => return i,
                     }
-                    Ok(_) => {}
-                    Err(_) => return i,
+                }
+                if !ok {
+                    // Accept what execution accepts: a small residual near a singularity.
+                    let x = match self.robot.chain.forward(&q) {
+                        Ok(x) => x,
+                        Err(_) => return i,
+                    };
+                    let (dp, dr) = pose_error(&x, &target);
+                    if dp.norm() > crate::motion::MAX_RESIDUAL_M || dr.norm() > crate::motion::MAX_RESIDUAL_RAD {
+                        return i;
+                    }
                 }
             }
-            if !ok || before.iter().zip(&q).any(|(a, b)| (a - b).abs() > 0.25) {
+            if before.iter().zip(&q).any(|(a, b)| (a - b).abs() > 0.25) {
                 return i;
             }
         }
