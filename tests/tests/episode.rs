@@ -57,4 +57,3 @@ fn when_flowbot_pp_opens_the_drawer_with_oracle_perception_expect_success() {
     );
     assert_eq!(r.metrics.limit_violations, 0);
 }
-

@@ -1000,7 +1000,9 @@ impl Controller {
                         Err(_) => return i,
                     };
                     let (dp, dr) = pose_error(&x, &target);
-                    if dp.norm() > crate::motion::MAX_RESIDUAL_M || dr.norm() > crate::motion::MAX_RESIDUAL_RAD {
+                    if dp.norm() > crate::motion::MAX_RESIDUAL_M
+                        || dr.norm() > crate::motion::MAX_RESIDUAL_RAD
+                    {
                         return i;
                     }
                 }
