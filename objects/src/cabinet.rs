@@ -74,8 +74,8 @@ impl Default for CabinetParams {
             door_hinge_positive_y: false,
             free_base: false,
             pose: Pose {
-                position_m: [1.0, -0.6, 0.0],
-                yaw_rad: -0.5,
+                position_m: [1.02, -0.61, 0.0],
+                yaw_rad: -0.6,
             },
         }
     }
