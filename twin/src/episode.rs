@@ -107,6 +107,12 @@ pub struct EpisodeMetrics {
     pub limit_violations: usize,
     /// The reflex that ended the episode, if any.
     pub fault: Option<String>,
+    /// Wall time spent rendering observations [s].
+    pub observe_wall_s: f64,
+    /// Wall time spent in perception and planning (`Controller::service`) [s].
+    pub plan_wall_s: f64,
+    /// Wall time spent stepping the physics [s].
+    pub physics_wall_s: f64,
 }
 
 /// Everything an episode produced.
@@ -169,6 +175,7 @@ pub fn run_episode(
     };
     let mut replans = 0usize;
     let mut tick_ns = Vec::with_capacity(64 * 1024);
+    let (mut observe_wall, mut plan_wall, mut physics_wall) = (0.0, 0.0, 0.0);
     loop {
         if let PlantStatus::Fault { reason } = Plant::read(&mut twin, &mut state) {
             ctrl.raise(Reflex::PlantFault, state.time_s, reason);
@@ -201,11 +208,13 @@ pub fn run_episode(
                         .faults
                         .drop_observations_after_s
                         .is_some_and(|t| state.time_s >= t);
+                    let t_obs = Instant::now();
                     let obs = if dropped {
                         None
                     } else {
                         Some(twin.observe_with(&rays)?)
                     };
+                    observe_wall += t_obs.elapsed().as_secs_f64();
                     waiting = Some((obs, state.time_s + ep.perception_latency_s));
                 }
                 (Pending::Observation, Some((_, ready))) if state.time_s >= *ready => {
@@ -218,7 +227,9 @@ pub fn run_episode(
                             camera_position: o.camera_position,
                         }
                     });
+                    let t_plan = Instant::now();
                     let _ = ctrl.service(&state, &mut oracle as &mut dyn Perception, input);
+                    plan_wall += t_plan.elapsed().as_secs_f64();
                     replans += 1;
                 }
                 (Pending::Retreat, _) => {
@@ -227,7 +238,10 @@ pub fn run_episode(
                 _ => {}
             }
         }
-        if let PlantStatus::Fault { reason } = Plant::advance(&mut twin, period) {
+        let t_phys = Instant::now();
+        let advanced = Plant::advance(&mut twin, period);
+        physics_wall += t_phys.elapsed().as_secs_f64();
+        if let PlantStatus::Fault { reason } = advanced {
             ctrl.raise(Reflex::PlantFault, state.time_s, reason);
         }
         // Metrics from the new state.
@@ -324,6 +338,9 @@ pub fn run_episode(
         fault: fault
             .as_ref()
             .map(|f| format!("{}: {}", f.reflex.name(), f.detail)),
+        observe_wall_s: observe_wall,
+        plan_wall_s: plan_wall,
+        physics_wall_s: physics_wall,
     };
     Ok(EpisodeResult {
         metrics,
