@@ -268,6 +268,15 @@ impl Controller {
         self.drive = Drive::Position;
     }
 
+    /// Open the gripper and hold compliantly; the retreat follows once it is open.
+    fn begin_release(&mut self, now: f64) {
+        self.phase = Phase::Release;
+        self.pending = Pending::None;
+        self.phase_start_s = now;
+        self.gripper_m = FINGER_OPEN_M;
+        self.drive = Drive::Impedance;
+    }
+
     fn restart_track(&mut self) {
         self.cursor = 0.0;
         self.rate = 1.0;
@@ -421,9 +430,7 @@ impl Controller {
                             self.steps_done += self.segment_steps;
                             self.segment_steps = 0;
                             if self.release_requested || self.steps_done >= self.cfg.max_steps {
-                                self.phase = Phase::Release;
-                                self.phase_start_s = now;
-                                self.gripper_m = FINGER_OPEN_M;
+                                self.begin_release(now);
                             } else {
                                 self.phase = Phase::Replan;
                                 self.pending = Pending::Observation;
@@ -464,10 +471,7 @@ impl Controller {
         }
         if self.release_requested && self.phase == Phase::Replan {
             self.release_requested = false;
-            self.phase = Phase::Release;
-            self.pending = Pending::None;
-            self.phase_start_s = now;
-            self.gripper_m = FINGER_OPEN_M;
+            self.begin_release(now);
         }
         if self.release_requested && self.phase == Phase::Articulate && self.stop_t0.is_none() {
             // Decelerate smoothly along the current segment; the release follows when it stops.
@@ -1160,10 +1164,7 @@ impl Controller {
         let reach = self.reachable_prefix(&q_ref, &path);
         if reach < 2 {
             if self.steps_done > 0 {
-                self.phase = Phase::Release;
-                self.phase_start_s = now;
-                self.gripper_m = FINGER_OPEN_M;
-                self.drive = Drive::Impedance;
+                self.begin_release(now);
                 return Ok(());
             }
             let r = Reflex::Unreachable { stage: 2 };
@@ -1194,10 +1195,7 @@ impl Controller {
                 Err(e) => {
                     self.track.clear();
                     if self.steps_done > 0 {
-                        self.phase = Phase::Release;
-                        self.phase_start_s = now;
-                        self.gripper_m = FINGER_OPEN_M;
-                        self.drive = Drive::Impedance;
+                        self.begin_release(now);
                         return Ok(());
                     }
                     let r = Reflex::Unreachable { stage: 2 };

@@ -215,42 +215,25 @@ impl EvalCmd {
                 .map(f)
                 .unwrap_or_else(|| "—".into())
         };
-        let mut md = String::new();
-        md += "## Normalized distance ↓ (mean over seeds)\n\n| method | ";
-        md += &parts.join(" | ");
-        md += " |\n|---|";
-        md += &"---|".repeat(parts.len());
-        md += "\n";
-        for p in &policies {
-            md += &format!(
-                "| {p} | {} |\n",
-                parts
-                    .iter()
-                    .map(|part| cell(p, part, &|a| format!("{:.3}", a.1 / a.0 as f64)))
-                    .collect::<Vec<_>>()
-                    .join(" | ")
+        let table = |title: &str, f: &dyn Fn(&Agg) -> String| {
+            let mut t = format!(
+                "## {title}\n\n| method | {} |\n|---|{}\n",
+                parts.join(" | "),
+                "---|".repeat(parts.len())
             );
-        }
-        md += "\n## Success rate ↑ (normalized distance ≤ 0.1)\n\n| method | ";
-        md += &parts.join(" | ");
-        md += " |\n|---|";
-        md += &"---|".repeat(parts.len());
+            for p in &policies {
+                let cells: Vec<String> = parts.iter().map(|part| cell(p, part, f)).collect();
+                t += &format!("| {p} | {} |\n", cells.join(" | "));
+            }
+            t
+        };
+        let mut md = table("Normalized distance ↓ (mean over seeds)", &|a| {
+            format!("{:.3}", a.1 / a.0 as f64)
+        });
         md += "\n";
-        for p in &policies {
-            md += &format!(
-                "| {p} | {} |\n",
-                parts
-                    .iter()
-                    .map(|part| cell(p, part, &|a| format!(
-                        "{:.0} % ({}/{})",
-                        100.0 * a.2 as f64 / a.0 as f64,
-                        a.2,
-                        a.0
-                    )))
-                    .collect::<Vec<_>>()
-                    .join(" | ")
-            );
-        }
+        md += &table("Success rate ↑ (normalized distance ≤ 0.1)", &|a| {
+            format!("{:.0} % ({}/{})", 100.0 * a.2 as f64 / a.0 as f64, a.2, a.0)
+        });
         let violations: usize = done.iter().map(|r| r.limit_violations).sum();
         md += &format!(
             "\n{} episodes; limit violations over all episodes: {violations}.\n",
