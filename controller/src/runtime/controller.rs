@@ -515,8 +515,10 @@ impl Controller {
             gripper_opening_m: self.gripper_m,
         };
         if self.drive == Drive::Impedance {
+            let tracking_error_m;
             match self.impedance(state, &ref_qd) {
-                Ok((tau, force)) => {
+                Ok((tau, force, error_m)) => {
+                    tracking_error_m = error_m;
                     cmd.mode = CommandMode::Torque;
                     cmd.effort_nm = tau;
                     if force > self.peak_force_n {
@@ -549,10 +551,7 @@ impl Controller {
                 }
             }
             // No progress: the end effector is far from its reference for too long.
-            let err = match self.robot.chain.forward(&state.position_rad) {
-                Ok(x) => (x.translation.vector - self.ref_pose.translation.vector).norm(),
-                Err(_) => f64::INFINITY,
-            };
+            let err = tracking_error_m;
             if err > self.cfg.no_progress_error_m {
                 let since = *self.off_track_since.get_or_insert(now);
                 if now - since > self.cfg.no_progress_time_s {
@@ -594,13 +593,13 @@ impl Controller {
         }
     }
 
-    /// Cartesian impedance toward the reference pose; returns joint torques and the unclamped
-    /// force magnitude. Allocation-free.
+    /// Cartesian impedance toward the reference pose; returns joint torques, the unclamped force
+    /// magnitude and the position tracking error [m]. Allocation-free.
     fn impedance(
         &mut self,
         state: &JointState<DOF>,
         ref_qd: &[f64; DOF],
-    ) -> Result<([f64; DOF], f64), Reflex> {
+    ) -> Result<([f64; DOF], f64, f64), Reflex> {
         let imp = self.cfg.impedance;
         let x = self
             .robot
@@ -652,7 +651,7 @@ impl Controller {
             let lim = self.robot.limits.effort_nm[i] * 0.9;
             out[i] = tau[i].clamp(-lim, lim);
         }
-        Ok((out, force))
+        Ok((out, force, dp.norm()))
     }
 
     // ----------------------------------------------------------------------------------------
@@ -734,6 +733,17 @@ impl Controller {
                 }
             }
         }
+    }
+
+    /// Pre-grasp and grasp poses of a grasp candidate (the pre-grasp backs off along the approach).
+    fn grasp_poses(&self, g: &GraspCandidate) -> (Isometry3<f64>, Isometry3<f64>) {
+        let rotation = UnitQuaternion::from_rotation_matrix(&g.rotation());
+        let grasp = Isometry3::from_parts(Translation3::from(g.grasp_point), rotation);
+        let pre = Isometry3::from_parts(
+            Translation3::from(g.grasp_point - g.approach * self.cfg.pregrasp_distance_m),
+            rotation,
+        );
+        (pre, grasp)
     }
 
     fn kind_of(&mut self, pred: &Prediction) -> ArticulationType {
@@ -821,15 +831,7 @@ impl Controller {
                 g.approach = r * g.approach;
                 g.jaw = r * g.jaw;
             }
-            let rot = g.rotation();
-            let grasp_pose = Isometry3::from_parts(
-                Translation3::from(g.grasp_point),
-                UnitQuaternion::from_rotation_matrix(&rot),
-            );
-            let pre_pose = Isometry3::from_parts(
-                Translation3::from(g.grasp_point - g.approach * self.cfg.pregrasp_distance_m),
-                grasp_pose.rotation,
-            );
+            let (pre_pose, grasp_pose) = self.grasp_poses(&g);
             let mut found: Vec<[f64; DOF]> = Vec::new();
             for seed in &seeds {
                 let Ok(q_pre) = self.ik.solve(&pre_pose, seed) else {
@@ -893,15 +895,7 @@ impl Controller {
             );
             return Err(r);
         };
-        let rot = g.rotation();
-        let grasp_pose = Isometry3::from_parts(
-            Translation3::from(g.grasp_point),
-            UnitQuaternion::from_rotation_matrix(&rot),
-        );
-        let pre_pose = Isometry3::from_parts(
-            Translation3::from(g.grasp_point - g.approach * self.cfg.pregrasp_distance_m),
-            grasp_pose.rotation,
-        );
+        let (pre_pose, grasp_pose) = self.grasp_poses(&g);
         self.track.clear();
         self.restart_track();
         let res = append_joint_motion(
