@@ -19,6 +19,12 @@ pub const DOF: usize = 7;
 pub struct IkConfig {
     /// Damping λ of the least-squares solve [m].
     pub damping: f64,
+    /// Damping used by [`IkSolver::track_step`] once both errors are below `fine_threshold`
+    /// (close to the solution a near-Newton step converges in one or two iterations instead of
+    /// the linear rate that `damping` gives) [m].
+    pub fine_damping: f64,
+    /// Error below which `fine_damping` applies [m] and [rad].
+    pub fine_threshold: f64,
     /// Iterations `solve` may use.
     pub max_iterations: usize,
     /// Converged when the position error is below this [m] …
@@ -37,6 +43,8 @@ impl Default for IkConfig {
     fn default() -> Self {
         IkConfig {
             damping: 0.02,
+            fine_damping: 1e-3,
+            fine_threshold: 1e-5,
             max_iterations: 500,
             position_tolerance_m: 1e-4,
             rotation_tolerance_rad: 1e-3,
@@ -174,12 +182,14 @@ impl IkSolver {
     }
 
     /// One DLS iteration without the null-space pull (tracking a moving target continuously).
+    /// Returns the errors before the step; when both are below `fine_threshold` the step uses
+    /// `fine_damping`.
     pub fn track_step(
         &mut self,
         target: &Isometry3<f64>,
         q: &mut [f64; DOF],
     ) -> Result<(f64, f64), IkError> {
-        self.step_with_null_gain(target, q, 0.0)
+        self.step_damped(target, q, 0.0, true)
     }
 
     fn step_with_null_gain(
@@ -187,6 +197,16 @@ impl IkSolver {
         target: &Isometry3<f64>,
         q: &mut [f64; DOF],
         null_gain: f64,
+    ) -> Result<(f64, f64), IkError> {
+        self.step_damped(target, q, null_gain, false)
+    }
+
+    fn step_damped(
+        &mut self,
+        target: &Isometry3<f64>,
+        q: &mut [f64; DOF],
+        null_gain: f64,
+        adaptive: bool,
     ) -> Result<(f64, f64), IkError> {
         let x = self.chain.jacobian_into(q, &mut self.jac)?;
         let (dp, dr) = pose_error(&x, target);
@@ -199,16 +219,22 @@ impl IkSolver {
                 j[(r, c)] = self.jac[(r, c)];
             }
         }
-        let l2 = self.cfg.damping * self.cfg.damping;
-        let jjt = j * j.transpose() + Matrix6::identity() * l2;
-        let Some(inv) = jjt.try_inverse() else {
+        let fine =
+            adaptive && dp.norm() < self.cfg.fine_threshold && dr.norm() < self.cfg.fine_threshold;
+        let damping = if fine {
+            self.cfg.fine_damping
+        } else {
+            self.cfg.damping
+        };
+        let l2 = damping * damping;
+        // dq = J⁺e + (I − J⁺J)·pull with J⁺ = Jᵀ(JJᵀ + λ²I)⁻¹, computed as
+        // dq = pull + Jᵀ·y with (JJᵀ + λ²I)·y = e − J·pull: one Cholesky solve, no inverse.
+        let Some(chol) = (j * j.transpose() + Matrix6::identity() * l2).cholesky() else {
             return Ok((dp.norm(), dr.norm()));
         };
-        let jpinv = j.transpose() * inv;
-        let mut dq = jpinv * e;
-        let null = SMatrix::<f64, DOF, DOF>::identity() - jpinv * j;
         let pull = SVector::<f64, DOF>::from_fn(|i, _| self.nominal[i] - q[i]) * null_gain;
-        dq += null * pull;
+        let y = chol.solve(&(e - j * pull));
+        let mut dq = pull + j.transpose() * y;
         let biggest = dq.amax();
         if biggest > self.cfg.max_step_rad {
             dq *= self.cfg.max_step_rad / biggest;

@@ -246,7 +246,11 @@ impl KinematicChain {
                 visit(i, j.kind, axis_w, anchor_w.coords);
                 let motion = match j.kind {
                     JointKind::Revolute => {
-                        let r = UnitQuaternion::from_scaled_axis(j.axis * q[i]);
+                        // `axis` is unit length (checked when parsed): no normalisation here.
+                        let r = UnitQuaternion::from_axis_angle(
+                            &nalgebra::Unit::new_unchecked(j.axis),
+                            q[i],
+                        );
                         // Rotate about the anchor: T(a) R T(-a).
                         Isometry3::from_parts(Translation3::from(j.anchor - r * j.anchor), r)
                     }
@@ -284,19 +288,37 @@ impl KinematicChain {
             out.ncols(),
             self.dof()
         );
-        // First pass: tip position. Second pass: columns (joint frames are recomputed; cheap).
-        let tip = self.walk(q, |_, _, _, _| {});
-        let p_tip = tip.translation.vector;
-        self.walk(q, |i, kind, axis, anchor| {
-            let (lin, ang) = match kind {
-                JointKind::Revolute => (axis.cross(&(p_tip - anchor)), axis),
-                JointKind::Prismatic => (axis, Vector3::zeros()),
+        // One pass: each column holds the joint's world anchor (rows 0–2) and axis (rows 3–5)
+        // until the tip is known; then the linear rows become axis × (tip − anchor).
+        let tip = self.walk(q, |i, kind, axis, anchor| {
+            let lin = match kind {
+                JointKind::Revolute => anchor,
+                JointKind::Prismatic => axis,
+            };
+            let ang = match kind {
+                JointKind::Revolute => axis,
+                JointKind::Prismatic => Vector3::zeros(),
             };
             for r in 0..3 {
                 out[(r, i)] = lin[r];
                 out[(r + 3, i)] = ang[r];
             }
         });
+        let p_tip = tip.translation.vector;
+        let mut i = 0;
+        for link in &self.links {
+            for j in &link.joints {
+                if j.kind == JointKind::Revolute {
+                    let anchor = Vector3::new(out[(0, i)], out[(1, i)], out[(2, i)]);
+                    let axis = Vector3::new(out[(3, i)], out[(4, i)], out[(5, i)]);
+                    let lin = axis.cross(&(p_tip - anchor));
+                    for r in 0..3 {
+                        out[(r, i)] = lin[r];
+                    }
+                }
+                i += 1;
+            }
+        }
         Ok(tip)
     }
 

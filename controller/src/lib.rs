@@ -15,6 +15,7 @@ pub mod planning;
 pub mod plant;
 pub mod robot;
 pub mod runtime;
+pub mod sampling;
 
 pub use error::DescriptionError;
 pub use kinematics::{JointKind, KinematicChain};

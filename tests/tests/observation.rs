@@ -64,36 +64,7 @@ fn when_floor_and_closed_door_are_observed_expect_points_on_their_surfaces() {
 fn when_the_arm_moves_between_camera_and_door_expect_it_occludes_door_pixels() {
     let mut twin = common::twin_with_part("door");
     let before = twin.observe().unwrap();
-    // Put the gripper 15 cm in front of the middle of the door, pointing at it.
-    let robot = twin.robot().clone();
-    let mut ik = flowbot_controller::ik::IkSolver::new(
-        robot.chain.clone(),
-        &robot.limits,
-        twin.arm_qpos(),
-        Default::default(),
-    );
-    let ObjectConfig::Cabinet(cab) = twin.config().object.clone() else {
-        unreachable!()
-    };
-    let door = twin.articulation_axis(twin.target_part());
-    let yaw =
-        nalgebra::UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), cab.pose.yaw_rad);
-    let offset = yaw * nalgebra::Vector3::new(-0.15, 0.3, 0.0);
-    let target = nalgebra::Isometry3::from_parts(
-        nalgebra::Translation3::new(
-            door.origin[0] + offset.x,
-            door.origin[1] + offset.y,
-            cab.plinth_m + 0.45,
-        ),
-        yaw * nalgebra::UnitQuaternion::from_axis_angle(
-            &nalgebra::Vector3::y_axis(),
-            std::f64::consts::FRAC_PI_2,
-        ),
-    );
-    let q = ik
-        .solve(&target, &twin.arm_qpos())
-        .expect("pose in front of the door is reachable");
-    twin.set_arm_qpos(&q).unwrap();
+    arm_in_front_of_door(&mut twin);
     let after = twin.observe().unwrap();
     let door = Segment::Part(0).id();
     let robot = Segment::Robot.id();
@@ -204,4 +175,108 @@ fn when_noise_is_enabled_expect_seeded_perturbation_and_dropout() {
         a.depth.depth_m, c.depth.depth_m,
         "a different seed must give different noise"
     );
+}
+
+/// Put the gripper on the camera's line of sight to the middle of the door, 20 cm in front of it
+/// and pointing at it: it hides the door's centre from the camera.
+fn arm_in_front_of_door(twin: &mut Twin) {
+    let robot = twin.robot().clone();
+    let mut ik = flowbot_controller::ik::IkSolver::new(
+        robot.chain.clone(),
+        &robot.limits,
+        twin.arm_qpos(),
+        Default::default(),
+    );
+    let obs = twin.observe().unwrap();
+    let door: Vec<nalgebra::Vector3<f64>> = obs
+        .points
+        .iter()
+        .zip(&obs.mask)
+        .filter(|(_, m)| **m)
+        .map(|(p, _)| nalgebra::Vector3::from(*p))
+        .collect();
+    assert!(door.len() > 100);
+    let centre = door.iter().sum::<nalgebra::Vector3<f64>>() / door.len() as f64;
+    let camera = nalgebra::Vector3::from(obs.camera_position);
+    let view = (centre - camera).normalize();
+    let position = centre - view * 0.2;
+    // Approach axis (grasp-site z) along the line of sight.
+    let rotation = nalgebra::UnitQuaternion::face_towards(&view, &nalgebra::Vector3::z());
+    let target = nalgebra::Isometry3::from_parts(nalgebra::Translation3::from(position), rotation);
+    let q = ik
+        .solve(&target, &twin.arm_qpos())
+        .expect("pose in front of the door is reachable");
+    twin.set_arm_qpos(&q).unwrap();
+}
+
+/// The arm in front of the door (it occludes part of it) and the door a fifth open.
+fn posed_twin(cfg: &SceneConfig) -> Twin {
+    let mut twin = Twin::new(cfg).unwrap();
+    arm_in_front_of_door(&mut twin);
+    let k = twin.target_part();
+    twin.set_part_opening(k, 0.2).unwrap();
+    twin
+}
+
+#[test]
+fn when_rays_are_cropped_to_the_object_or_split_over_threads_expect_the_same_cloud() {
+    let mut full = SceneConfig::default();
+    full.observation.crop_to_object = false;
+    full.observation.raycast_threads = 1;
+    let reference = posed_twin(&full).observe().unwrap();
+    assert!(reference.points.len() > 1000);
+    for (crop, threads) in [(true, 1), (false, 2), (true, 3)] {
+        let mut cfg = full.clone();
+        cfg.observation.crop_to_object = crop;
+        cfg.observation.raycast_threads = threads;
+        let obs = posed_twin(&cfg).observe().unwrap();
+        assert_eq!(
+            obs.candidates, reference.candidates,
+            "crop {crop}, {threads} threads"
+        );
+        assert_eq!(
+            obs.points, reference.points,
+            "crop {crop}, {threads} threads"
+        );
+        assert_eq!(obs.mask, reference.mask);
+        if !crop {
+            assert_eq!(obs.depth.depth_m, reference.depth.depth_m);
+            assert_eq!(obs.depth.segment, reference.depth.segment);
+        }
+    }
+    // The crop really skips pixels: background rows read as empty.
+    let mut cfg = full.clone();
+    cfg.observation.crop_to_object = true;
+    let twin = posed_twin(&cfg);
+    let (u0, u1, v0, v1) = twin
+        .object_pixel_bounds()
+        .expect("object in front of the camera");
+    let cropped = (u1 + 1 - u0) * (v1 + 1 - v0);
+    let all = reference.depth.width * reference.depth.height;
+    assert!(cropped < all, "crop {cropped} of {all} pixels");
+}
+
+#[test]
+fn when_the_arm_occludes_the_object_expect_the_crop_to_keep_the_occlusion() {
+    // Robot pixels inside the object's rectangle must still hide the object with the crop on.
+    let mut full = SceneConfig::default();
+    full.observation.crop_to_object = false;
+    let reference = posed_twin(&full).observe().unwrap();
+    let mut cfg = full.clone();
+    cfg.observation.crop_to_object = true;
+    let twin = posed_twin(&cfg);
+    let (u0, u1, v0, v1) = twin.object_pixel_bounds().unwrap();
+    let robot = Segment::Robot.id();
+    let w = reference.depth.width;
+    let inside_robot = (v0..=v1)
+        .flat_map(|v| (u0..=u1).map(move |u| v * w + u))
+        .filter(|&i| reference.depth.segment[i] == robot)
+        .count();
+    assert!(inside_robot > 0, "pose does not occlude the object");
+    let cropped = posed_twin(&cfg).observe().unwrap();
+    let still = (v0..=v1)
+        .flat_map(|v| (u0..=u1).map(move |u| v * w + u))
+        .filter(|&i| cropped.depth.segment[i] == robot)
+        .count();
+    assert_eq!(still, inside_robot);
 }

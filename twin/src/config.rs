@@ -186,6 +186,12 @@ pub struct ObservationConfig {
     pub seed: u64,
     /// Depth noise and dropout (off by default).
     pub noise: DepthNoiseConfig,
+    /// Cast rays only inside the image rectangle that can see the object (when neither robot nor
+    /// background points are kept). The kept points are the same; pixels outside read as empty.
+    pub crop_to_object: bool,
+    /// Threads that cast the depth rays (0: one per available core). The image is the same for
+    /// every value; only the wall time changes.
+    pub raycast_threads: usize,
 }
 
 impl Default for ObservationConfig {
@@ -196,6 +202,8 @@ impl Default for ObservationConfig {
             include_background: false,
             seed: 0,
             noise: DepthNoiseConfig::default(),
+            crop_to_object: true,
+            raycast_threads: 0,
         }
     }
 }
@@ -410,6 +418,13 @@ impl SceneConfig {
             ));
         }
         let o = &self.observation;
+        if o.raycast_threads > 256 {
+            return Err(TwinError::config(
+                "observation.raycast_threads",
+                o.raycast_threads,
+                "must be at most 256 (0 means one per core)",
+            ));
+        }
         if o.num_points == 0 {
             return Err(TwinError::config(
                 "observation.num_points",

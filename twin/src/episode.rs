@@ -8,7 +8,7 @@ use flowbot_controller::perception::{Perception, PerceptionInput};
 use flowbot_controller::runtime::{
     Controller, ControllerConfig, FaultReport, Pending, Reflex, ReplanRecord, TickStatus,
 };
-use flowbot_controller::{JointState, Plant, PlantStatus};
+use flowbot_controller::{JointCommand, JointState, Plant, PlantStatus};
 use flowbot_objects::JointType;
 use serde::{Deserialize, Serialize};
 
@@ -36,6 +36,8 @@ pub struct EpisodeConfig {
     pub oracle_noise: OracleNoise,
     /// Simulated hardware faults.
     pub faults: FaultInjection,
+    /// Keep every command sent to the plant (for [`replay_commands`]).
+    pub record_commands: bool,
 }
 
 impl Default for EpisodeConfig {
@@ -47,6 +49,7 @@ impl Default for EpisodeConfig {
             keep_trace: true,
             oracle_noise: OracleNoise::default(),
             faults: FaultInjection::default(),
+            record_commands: false,
         }
     }
 }
@@ -109,6 +112,8 @@ pub struct EpisodeMetrics {
     pub fault: Option<String>,
     /// Wall time spent rendering observations [s].
     pub observe_wall_s: f64,
+    /// Wall time spent building the twin and the controller [s].
+    pub setup_wall_s: f64,
     /// Wall time spent in perception and planning (`Controller::service`) [s].
     pub plan_wall_s: f64,
     /// Wall time spent stepping the physics [s].
@@ -130,6 +135,31 @@ pub struct EpisodeResult {
     /// Wall-clock duration of every controller tick (no physics, no perception) [ns].
     #[serde(skip)]
     pub tick_ns: Vec<u64>,
+    /// Every command written to the plant, one per tick (empty unless recorded).
+    #[serde(skip)]
+    pub commands: Vec<JointCommand<7>>,
+}
+
+/// Physics alone for an episode: a fresh twin of `scene` receives the recorded `commands`, one per
+/// control period, with the plant's drive and the physics steps but no controller, perception or
+/// metrics. Returns the wall time [s], model compilation included. The baseline for the loop's overhead: same simulated time,
+/// same contacts.
+pub fn replay_commands(
+    scene: &SceneConfig,
+    faults: FaultInjection,
+    commands: &[JointCommand<7>],
+    period_s: f64,
+) -> Result<f64> {
+    // Model compilation counts on both sides: the episode's wall time includes its own.
+    let t = Instant::now();
+    let mut twin = Twin::new(scene)?;
+    twin.faults = faults;
+    let steps = (period_s / twin.timestep_s()).round().max(1.0) as usize;
+    for cmd in commands {
+        twin.set_command(cmd)?;
+        twin.step_n(steps)?;
+    }
+    Ok(t.elapsed().as_secs_f64())
 }
 
 /// Normalized distance of the paper's appendix.
@@ -152,6 +182,7 @@ pub fn run_episode(
     })?;
     let mut oracle = OraclePerception::new(ep.oracle_noise);
     let rays = CameraRays::new(&scene.camera);
+    let setup_wall = wall.elapsed().as_secs_f64();
     let period = 1.0 / controller_cfg.rate_hz;
     let k = twin.target_part();
     let part = twin.parts()[k].clone();
@@ -174,7 +205,9 @@ pub fn run_episode(
         0.005
     };
     let mut replans = 0usize;
+    let grasp_site = twin.site_id(flowbot_robots::sawyer::GRASP_SITE)?;
     let mut tick_ns = Vec::with_capacity(64 * 1024);
+    let mut commands = Vec::new();
     let (mut observe_wall, mut plan_wall, mut physics_wall) = (0.0, 0.0, 0.0);
     loop {
         if let PlantStatus::Fault { reason } = Plant::read(&mut twin, &mut state) {
@@ -183,6 +216,9 @@ pub fn run_episode(
         let t_tick = Instant::now();
         let (cmd, status) = ctrl.tick(&state);
         tick_ns.push(t_tick.elapsed().as_nanos() as u64);
+        if ep.record_commands {
+            commands.push(cmd);
+        }
         match Plant::write(&mut twin, &cmd) {
             PlantStatus::Ok => {}
             PlantStatus::CommandRejected { field, reason } => ctrl.raise(
@@ -247,11 +283,7 @@ pub fn run_episode(
         // Metrics from the new state.
         let pq = twin.part_qpos(k);
         let pqd = twin.data().qvel()[twin.model().jnt_dofadr()[part.joint_id] as usize];
-        let ee = twin
-            .site_pose(flowbot_robots::sawyer::GRASP_SITE)?
-            .translation
-            .vector;
-        let ee = [ee.x, ee.y, ee.z];
+        let ee = twin.site_position(grasp_site);
         if let Some(l) = last_ee {
             path_len +=
                 ((ee[0] - l[0]).powi(2) + (ee[1] - l[1]).powi(2) + (ee[2] - l[2]).powi(2)).sqrt();
@@ -338,6 +370,7 @@ pub fn run_episode(
         fault: fault
             .as_ref()
             .map(|f| format!("{}: {}", f.reflex.name(), f.detail)),
+        setup_wall_s: setup_wall,
         observe_wall_s: observe_wall,
         plan_wall_s: plan_wall,
         physics_wall_s: physics_wall,
@@ -348,5 +381,6 @@ pub fn run_episode(
         replans: ctrl.replans.clone(),
         fault,
         tick_ns,
+        commands,
     })
 }

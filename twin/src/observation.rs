@@ -74,42 +74,7 @@ pub struct Observation {
     pub timings: ObservationTimings,
 }
 
-/// Farthest point sampling: `n` indices into `points`, starting at `start`. Returns all indices
-/// when there are at most `n` points. O(n · len) time, no allocation besides the output and one
-/// distance buffer.
-pub fn farthest_point_sampling(points: &[[f64; 3]], n: usize, start: usize) -> Vec<usize> {
-    let len = points.len();
-    if len <= n {
-        return (0..len).collect();
-    }
-    // Structure-of-arrays in f32: the inner loop vectorises; distances are only compared.
-    let xs: Vec<f32> = points.iter().map(|p| p[0] as f32).collect();
-    let ys: Vec<f32> = points.iter().map(|p| p[1] as f32).collect();
-    let zs: Vec<f32> = points.iter().map(|p| p[2] as f32).collect();
-    let mut dist = vec![f32::INFINITY; len];
-    let mut chosen = Vec::with_capacity(n);
-    let mut cur = start.min(len - 1);
-    for _ in 0..n {
-        chosen.push(cur);
-        let (cx, cy, cz) = (xs[cur], ys[cur], zs[cur]);
-        for i in 0..len {
-            let d = (xs[i] - cx) * (xs[i] - cx)
-                + (ys[i] - cy) * (ys[i] - cy)
-                + (zs[i] - cz) * (zs[i] - cz);
-            dist[i] = dist[i].min(d);
-        }
-        let mut best = 0usize;
-        let mut best_d = f32::NEG_INFINITY;
-        for (i, d) in dist.iter().enumerate() {
-            if *d > best_d {
-                best_d = *d;
-                best = i;
-            }
-        }
-        cur = best;
-    }
-    chosen
-}
+pub use flowbot_controller::sampling::farthest_point_sampling;
 
 fn apply_noise(depth: &mut [f64], noise: &DepthNoiseConfig, rng: &mut ChaCha8Rng) {
     let std_normal = Normal::new(0.0, 1.0).expect("unit normal");
@@ -141,13 +106,94 @@ impl Twin {
         }
     }
 
-    /// Cast one ray per pixel and return depth and segmentation (no noise).
+    /// Pixel rectangle `(u0, u1, v0, v1)` (inclusive) that contains the image of every object
+    /// geom's bounding box, or `None` when a box corner is behind the camera or a geom has no
+    /// finite bound (then the whole image is needed).
+    pub fn object_pixel_bounds(&self) -> Option<(usize, usize, usize, usize)> {
+        let (pos, rot) = self.camera_pose();
+        let c = &self.config().camera;
+        let aabb = self.model().geom_aabb();
+        let rbound = self.model().geom_rbound();
+        let (mut u0, mut u1, mut v0, mut v1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        let mut any = false;
+        for (g, seg) in self.geom_segments().iter().enumerate() {
+            if !matches!(seg, Segment::ObjectBase | Segment::Part(_)) {
+                continue;
+            }
+            // Planes have rbound 0 (unbounded).
+            if !(rbound[g] > 0.0 && rbound[g].is_finite()) {
+                return None;
+            }
+            let b = aabb[g];
+            let gp = self.data().geom_xpos()[g];
+            let gm = self.data().geom_xmat()[g];
+            let gr = nalgebra::Matrix3::new(
+                gm[0], gm[1], gm[2], gm[3], gm[4], gm[5], gm[6], gm[7], gm[8],
+            );
+            // A convex box projects inside the hull of its projected corners.
+            for k in 0..8 {
+                let sgn = |bit: usize| if k & bit != 0 { 1.0 } else { -1.0 };
+                let local = Vector3::new(
+                    b[0] + sgn(1) * b[3],
+                    b[1] + sgn(2) * b[4],
+                    b[2] + sgn(4) * b[5],
+                );
+                let w = Vector3::new(gp[0], gp[1], gp[2]) + gr * local;
+                let pc = rot.transpose() * (w - pos);
+                // The camera looks along −z: depth is −z.
+                let z = -pc.z;
+                if z <= 1e-3 {
+                    return None;
+                }
+                let u = c.cx_px + c.fx_px * pc.x / z;
+                let v = c.cy_px - c.fy_px * pc.y / z;
+                u0 = u0.min(u);
+                u1 = u1.max(u);
+                v0 = v0.min(v);
+                v1 = v1.max(v);
+            }
+            any = true;
+        }
+        if !any {
+            return None;
+        }
+        let (w, h) = (c.width_px as f64, c.height_px as f64);
+        // One pixel of margin; clamp to the image.
+        let clamp = |x: f64, n: f64| x.clamp(0.0, n - 1.0) as usize;
+        Some((
+            clamp((u0 - 1.0).floor(), w),
+            clamp((u1 + 1.0).ceil(), w),
+            clamp((v0 - 1.0).floor(), h),
+            clamp((v1 + 1.0).ceil(), h),
+        ))
+    }
+
+    /// Cast one ray per pixel and return depth and segmentation (no noise). With
+    /// `observation.crop_to_object` (and neither robot nor background points requested), only the
+    /// pixels inside [`Twin::object_pixel_bounds`] are cast: no other pixel can see the object, and
+    /// the robot still occludes it there. Pixels outside read as "no return".
     pub fn render_depth(&mut self, rays: &CameraRays) -> DepthImage {
         let (pos, rot) = self.camera_pose();
-        let dirs: Vec<[f64; 3]> = rays
-            .dirs_cam
+        let o = &self.config().observation;
+        let crop = if o.crop_to_object && !o.include_robot && !o.include_background {
+            self.object_pixel_bounds()
+        } else {
+            None
+        };
+        let (u0, u1, v0, v1) = crop.unwrap_or((0, rays.width - 1, 0, rays.height - 1));
+        let mut pixels = Vec::with_capacity((u1 + 1 - u0) * (v1 + 1 - v0));
+        for v in v0..=v1 {
+            pixels.extend((u0..=u1).map(|u| v * rays.width + u));
+        }
+        let dirs: Vec<[f64; 3]> = pixels
             .iter()
-            .map(|d| {
+            .map(|&i| {
+                let d = rays.dirs_cam[i];
                 let w = rot * Vector3::new(d[0], d[1], d[2]);
                 [w.x, w.y, w.z]
             })
@@ -155,19 +201,52 @@ impl Twin {
         let mut groups = [0u8; mjNGROUP as usize];
         groups[..3].fill(1);
         let pnt = [pos.x, pos.y, pos.z];
-        let (geoms, dists) =
-            self.data_mut()
-                .multi_ray(&pnt, &dirs, Some(&groups), true, None, rays.cutoff_m, None);
+        let threads = match self.config().observation.raycast_threads {
+            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            n => n,
+        }
+        .clamp(1, dirs.len().max(1));
+        let cutoff = rays.cutoff_m;
+        let chunk = dirs.len().div_ceil(threads).max(1);
+        let mut geoms: Vec<Option<usize>> = Vec::with_capacity(dirs.len());
+        let mut dists: Vec<f64> = Vec::with_capacity(dirs.len());
+        let (main, scratch) = self.ray_states(threads);
+        let mut chunks = dirs.chunks(chunk);
+        let first = chunks.next().unwrap_or(&[]);
+        let results: Vec<(Vec<Option<usize>>, Vec<f64>)> = std::thread::scope(|s| {
+            let handles: Vec<_> = scratch
+                .iter_mut()
+                .zip(chunks)
+                .map(|(data, part)| {
+                    s.spawn(move || {
+                        data.multi_ray(&pnt, part, Some(&groups), true, None, cutoff, None)
+                    })
+                })
+                .collect();
+            let mut out =
+                vec![main.multi_ray(&pnt, first, Some(&groups), true, None, cutoff, None)];
+            out.extend(
+                handles
+                    .into_iter()
+                    .map(|h| h.join().expect("ray-casting thread panicked")),
+            );
+            out
+        });
+        for (g, d) in results {
+            geoms.extend(g);
+            dists.extend(d);
+        }
         let cfg = &self.config().camera;
         let (zmin, zmax) = (cfg.min_depth_m, cfg.max_depth_m);
-        let mut depth_m = vec![0.0f64; dirs.len()];
-        let mut segment = vec![255u8; dirs.len()];
-        let mut geom = vec![None; dirs.len()];
-        for i in 0..dirs.len() {
-            if let Some(g) = geoms[i]
-                && dists[i] >= 0.0
+        let n = rays.width * rays.height;
+        let mut depth_m = vec![0.0f64; n];
+        let mut segment = vec![255u8; n];
+        let mut geom = vec![None; n];
+        for (k, &i) in pixels.iter().enumerate() {
+            if let Some(g) = geoms[k]
+                && dists[k] >= 0.0
             {
-                let z = rays.depth_of(i, dists[i]);
+                let z = rays.depth_of(i, dists[k]);
                 if z >= zmin && z <= zmax {
                     depth_m[i] = z;
                     segment[i] = self.geom_segments()[g].id();

@@ -95,6 +95,9 @@ pub struct Twin {
     velocity_ref: Option<[f64; ARM_DOF]>,
     /// Fault-injection hooks (simulated hardware faults).
     pub faults: FaultInjection,
+    /// Copies of the simulation state for the extra ray-casting threads (their positions are
+    /// synchronised before every render).
+    ray_scratch: Vec<MjData<Box<MjModel>>>,
 }
 
 /// Fault-injection hooks of the simulated hardware, all off by default.
@@ -350,6 +353,7 @@ impl Twin {
             torque: [0.0; ARM_DOF],
             velocity_ref: None,
             faults: FaultInjection::default(),
+            ray_scratch: Vec::new(),
         };
         twin.effort_nm.copy_from_slice(&twin.robot.limits.effort_nm);
         twin.apply_command();
@@ -429,6 +433,26 @@ impl Twin {
     /// The simulation data.
     pub fn data(&self) -> &MjData<Box<MjModel>> {
         &self.data
+    }
+
+    /// The main simulation state and the scratch states for `threads − 1` extra ray-casting
+    /// threads, each with the main state's positions and the poses computed from them.
+    pub(crate) fn ray_states(
+        &mut self,
+        threads: usize,
+    ) -> (&mut MjData<Box<MjModel>>, &mut [MjData<Box<MjModel>>]) {
+        let extra = threads.saturating_sub(1);
+        while self.ray_scratch.len() < extra {
+            self.ray_scratch.push(self.data.clone());
+        }
+        for s in &mut self.ray_scratch[..extra] {
+            // Positions (joints and mocap bodies) fully determine the poses the ray caster reads.
+            s.qpos_mut().copy_from_slice(self.data.qpos());
+            s.mocap_pos_mut().copy_from_slice(self.data.mocap_pos());
+            s.mocap_quat_mut().copy_from_slice(self.data.mocap_quat());
+            s.kinematics();
+        }
+        (&mut self.data, &mut self.ray_scratch[..extra])
     }
 
     /// Mutable simulation data (for tests and tools; call [`Twin::forward`] after editing state).
@@ -525,6 +549,22 @@ impl Twin {
             self.data.qvel_mut()[d] = 0.0;
         }
         self.forward()
+    }
+
+    /// Index of a site by name (the error lists the known sites).
+    pub fn site_id(&self, name: &str) -> Result<usize> {
+        lookup(
+            self.data.model(),
+            MjtObjBase::mjOBJ_SITE,
+            "site",
+            name,
+            "the scene",
+        )
+    }
+
+    /// World position of site `id` (see [`Twin::site_id`]) after the last step [m].
+    pub fn site_position(&self, id: usize) -> [f64; 3] {
+        self.data.site_xpos()[id]
     }
 
     /// World pose of a site by name.

@@ -851,12 +851,13 @@ impl Controller {
                     let t = pose_of(&w);
                     let mut ok = false;
                     for _ in 0..200 {
-                        if let Ok((dp, dr)) = self.ik.track_step(&t, &mut q_grasp)
-                            && dp < 1e-5
-                            && dr < 1e-4
-                        {
-                            ok = true;
-                            break;
+                        match self.ik.track_step(&t, &mut q_grasp) {
+                            Ok((dp, dr)) if dp < 1e-5 && dr < 1e-4 => {
+                                ok = true;
+                                break;
+                            }
+                            Ok(_) => {}
+                            Err(_) => break,
                         }
                     }
                     reached &= ok;

@@ -119,6 +119,7 @@ impl BenchCmd {
         let ctrl = flowbot_controller::runtime::ControllerConfig::default();
         let ep = flowbot_twin::episode::EpisodeConfig {
             keep_trace: false,
+            record_commands: true,
             ..Default::default()
         };
         let r = flowbot_twin::episode::run_episode(&cfg, &ctrl, &ep)?;
@@ -128,22 +129,47 @@ impl BenchCmd {
             "us",
             r.tick_ns.iter().map(|n| *n as f64).collect(),
         );
+        // Baseline 1: the same commands replayed into a fresh twin (same contacts, same
+        // simulated time; no controller, perception or metrics).
+        let replay = flowbot_twin::episode::replay_commands(
+            &cfg,
+            ep.faults,
+            &r.commands,
+            1.0 / ctrl.rate_hz,
+        )?;
+        // Baseline 2: holding the start pose for the same simulated time (no contacts).
         let mut phys = Twin::new(&cfg)?;
         let q = phys.arm_qpos();
         phys.set_command(&JointCommand::hold(q, 0.02))?;
         let steps = (r.metrics.sim_time_s / phys.timestep_s()).round() as usize;
         let t = Instant::now();
         phys.step_n(steps)?;
-        let pure = t.elapsed().as_secs_f64();
+        let hold = t.elapsed().as_secs_f64();
+        let m = &r.metrics;
         println!(
-            "{:<28} {:.3} s wall for {:.2} s simulated ({} replans, success {}); pure physics of the same time {:.3} s; ratio {:.2}",
-            "episode (flowbot_pp)",
-            r.metrics.wall_time_s,
-            r.metrics.sim_time_s,
-            r.metrics.replans,
-            r.metrics.success,
-            pure,
-            r.metrics.wall_time_s / pure
+            "{:<28} {:.3} s wall for {:.2} s simulated ({} replans, success {})",
+            "episode (flowbot_pp)", m.wall_time_s, m.sim_time_s, m.replans, m.success
+        );
+        println!(
+            "{:<28} set-up {:.3} s, physics {:.3} s, observation {:.3} s, planning {:.3} s, ticks and metrics {:.3} s",
+            "  of which",
+            m.setup_wall_s,
+            m.physics_wall_s,
+            m.observe_wall_s,
+            m.plan_wall_s,
+            m.wall_time_s - m.setup_wall_s - m.physics_wall_s - m.observe_wall_s - m.plan_wall_s
+        );
+        println!(
+            "{:<28} {:.3} s; ratio {:.2}",
+            "  replayed commands only",
+            replay,
+            m.wall_time_s / replay
+        );
+        println!(
+            "{:<28} {:.3} s; ratio {:.2}",
+            "  holding still, no contact",
+            hold,
+            m.wall_time_s / hold
         );
         Ok(())
     }

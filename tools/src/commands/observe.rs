@@ -55,6 +55,8 @@ impl ObserveCmd {
         }
         cfg.observation.noise.enabled |= self.noise;
         cfg.observation.include_robot |= self.include_robot;
+        // The images are the product here: cast every pixel.
+        cfg.observation.crop_to_object = false;
         cfg.validate()?;
         let mut twin = Twin::new(&cfg)?;
         if let Some(f) = self.opening {
