@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # One-step set-up for a fresh machine. Idempotent: a second run checks and exits quickly.
-#   - project-local Python venv (.venv) with pinned mujoco (carries libmujoco.so.3.17.0 + headers)
+#   - project-local Python venv (.venv) with pinned mujoco (carries libmujoco.so.3.17.0 + headers),
+#     and dm-control + pytest for the dm_control compatibility test (tests/python/)
 #   - .mujoco/lib with the links mujoco-rs and the run path need
 #   - Debian packages the build needs, installed only when missing
 set -euo pipefail
@@ -9,7 +10,9 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 
 MUJOCO_VERSION="3.17.0"
-PY_REQS=("mujoco==${MUJOCO_VERSION}")
+# dm-control 1.0.50 is the release that pairs with mujoco 3.17.0 (it requires mujoco>=3.17.0;
+# installing both in one pip call keeps the pin).
+PY_REQS=("mujoco==${MUJOCO_VERSION}" "dm-control==1.0.50" "pytest==9.2.0")
 VENV="$ROOT/.venv"
 LINKDIR="$ROOT/.mujoco/lib"
 STAMP="$ROOT/.venv/.flowbot-setup-ok"
@@ -35,7 +38,24 @@ fi
 
 # --- Python venv with pinned MuJoCo ---------------------------------------------------
 want="$(printf '%s\n' "${PY_REQS[@]}")"
-if [[ -f "$STAMP" && "$(cat "$STAMP")" == "$want" && -x "$VENV/bin/python" ]]; then
+# What is installed, checked before pip is called: every "name==version" must be present at that
+# version (package metadata only, nothing imported, well under a second).
+reqs_installed() {
+  [[ -x "$VENV/bin/python" ]] || return 1
+  "$VENV/bin/python" - "${PY_REQS[@]}" >/dev/null 2>&1 <<'PY'
+import sys
+from importlib.metadata import version, PackageNotFoundError
+for req in sys.argv[1:]:
+    name, _, want = req.partition("==")
+    try:
+        have = version(name)
+    except PackageNotFoundError:
+        sys.exit(1)
+    if want and have != want:
+        sys.exit(1)
+PY
+}
+if [[ -f "$STAMP" && "$(cat "$STAMP")" == "$want" ]] && reqs_installed; then
   say "venv up to date (${PY_REQS[*]})"
 else
   if [[ ! -x "$VENV/bin/python" ]]; then

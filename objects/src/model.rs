@@ -80,3 +80,26 @@ impl ObjectModel {
         self.parts.iter().find(|p| p.name == name)
     }
 }
+
+impl ObjectModel {
+    /// A standalone MJCF document holding only this object (no robot, no floor): for viewers,
+    /// `dm_control.mjcf`, and MuJoCo's `simulate`.
+    pub fn to_mjcf(&self) -> String {
+        let mut x = String::new();
+        x += &format!("<mujoco model=\"{}\">\n", self.name);
+        x += "  <compiler angle=\"radian\" autolimits=\"true\"/>\n";
+        let section = |tag: &str, body: &str| {
+            if body.trim().is_empty() {
+                String::new()
+            } else {
+                format!("  <{tag}>\n{body}  </{tag}>\n")
+            }
+        };
+        x += &section("default", &self.default_xml);
+        x += &section("asset", &self.asset_xml);
+        x += &section("worldbody", &self.worldbody_xml);
+        x += &section("contact", &self.contact_xml);
+        x += "</mujoco>\n";
+        x
+    }
+}

@@ -26,6 +26,11 @@ pub struct SceneArgs {
     /// Part to move (overrides task.part), e.g. "door" or "drawer".
     #[arg(long)]
     pub part: Option<String>,
+    /// A benchmark instance as the object (`flowbot objects list`), e.g. microwave-0007; its
+    /// target part becomes the task. Camera, physics and observation settings still come from
+    /// --config.
+    #[arg(long, value_name = "ID")]
+    pub instance: Option<String>,
 }
 
 #[derive(Debug, Subcommand)]

@@ -120,6 +120,34 @@ pub enum ObjectConfig {
     Cabinet(CabinetParams),
     /// An articulated object from a user's MJCF file.
     Mjcf(MjcfObjectConfig),
+    /// An articulated object from a user's URDF file (a PartNet-Mobility `mobility.urdf` next to its
+    /// `textured_objs/` included), converted to MJCF by `flowbot_objects::urdf`.
+    Urdf(UrdfObjectConfig),
+    /// An instance of the procedural benchmark (`flowbot objects list`), by id.
+    Benchmark(BenchmarkObjectConfig),
+}
+
+/// A benchmark instance: the object, its placement and its target part come from the id.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BenchmarkObjectConfig {
+    /// Instance id, e.g. `microwave-0007`.
+    pub id: String,
+}
+
+impl SceneConfig {
+    /// The default scene with benchmark instance `id` as its object and the instance's target
+    /// part as the task.
+    pub fn for_instance(id: &str) -> Result<SceneConfig> {
+        let inst = flowbot_objects::benchmark::instance(id)
+            .map_err(|e| TwinError::config("object.id", id, e.to_string()))?;
+        let mut cfg = SceneConfig {
+            object: ObjectConfig::Benchmark(BenchmarkObjectConfig { id: id.into() }),
+            ..SceneConfig::default()
+        };
+        cfg.task.part = inst.entry.part;
+        Ok(cfg)
+    }
 }
 
 impl Default for ObjectConfig {
@@ -151,6 +179,59 @@ pub struct MjcfPart {
     pub body: String,
     /// Joint that moves it; closed = lower range end, open = upper.
     pub joint: String,
+}
+
+/// An object loaded from a URDF file. Mesh file names are resolved against the file's folder; the
+/// named joint is the one part the task can move. TOML:
+///
+/// ```toml
+/// [object]
+/// kind = "urdf"
+/// path = "partnet/7310/mobility.urdf"
+/// joint = "joint_0"        # revolute or prismatic, with a <limit>
+/// part = "door"            # what task.part names (default "part")
+/// name = "object"          # MJCF name prefix (default "object")
+/// scale = 1.0              # uniform scale (default 1)
+/// [object.pose]            # default: the built-in cabinet's place, [1.02, -0.61, 0], yaw -0.6;
+///                          # PartNet meshes are centred on the origin: lift by half the height
+/// position_m = [1.02, -0.61, 0.35]
+/// yaw_rad = -0.6
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UrdfObjectConfig {
+    /// Path of the URDF file.
+    pub path: PathBuf,
+    /// URDF joint that moves the part: closed = its lower limit, open = its upper limit.
+    pub joint: String,
+    /// Short name of the part (what `task.part` names).
+    #[serde(default = "default_urdf_part")]
+    pub part: String,
+    /// Instance name; prefixes every MJCF name (`{name}/link`, `{name}/joint`).
+    #[serde(default = "default_urdf_name")]
+    pub name: String,
+    /// Uniform scale of the geometry (and of prismatic ranges).
+    #[serde(default = "default_urdf_scale")]
+    pub scale: f64,
+    /// Placement of the URDF's root link in the world.
+    #[serde(default = "default_urdf_pose")]
+    pub pose: flowbot_objects::Pose,
+}
+
+fn default_urdf_part() -> String {
+    "part".into()
+}
+
+fn default_urdf_name() -> String {
+    "object".into()
+}
+
+fn default_urdf_scale() -> f64 {
+    1.0
+}
+
+fn default_urdf_pose() -> flowbot_objects::Pose {
+    CabinetParams::default().pose
 }
 
 /// What the robot is asked to do.
@@ -409,6 +490,33 @@ impl SceneConfig {
             params
                 .validate()
                 .map_err(|e| TwinError::config(format!("object.{}", e.field), e.value, e.reason))?;
+        }
+        if let ObjectConfig::Urdf(u) = &self.object {
+            for (field, v) in [
+                ("object.joint", &u.joint),
+                ("object.part", &u.part),
+                ("object.name", &u.name),
+            ] {
+                if v.is_empty() {
+                    return Err(TwinError::config(field, "\"\"", "must not be empty"));
+                }
+            }
+            if u.path.as_os_str().is_empty() {
+                return Err(TwinError::config(
+                    "object.path",
+                    "\"\"",
+                    "must not be empty",
+                ));
+            }
+            positive("object.scale", u.scale)?;
+            finite3("object.pose.position_m", u.pose.position_m)?;
+            if !u.pose.yaw_rad.is_finite() {
+                return Err(TwinError::config(
+                    "object.pose.yaw_rad",
+                    u.pose.yaw_rad,
+                    "must be finite",
+                ));
+            }
         }
         if !(0.0..=1.0).contains(&self.task.initial_opening) {
             return Err(TwinError::config(

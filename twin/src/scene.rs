@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use flowbot_objects::{JointType, ObjectModel, PartSpec};
 use roxmltree::Document;
 
-use crate::config::{MjcfObjectConfig, ObjectConfig, SceneConfig};
+use crate::config::{MjcfObjectConfig, ObjectConfig, SceneConfig, UrdfObjectConfig};
 use crate::error::{Result, TwinError};
 use crate::xml::{escape, section_children};
 
@@ -126,6 +126,46 @@ fn load_mjcf_object(cfg: &MjcfObjectConfig) -> Result<(ObjectModel, String)> {
     Ok((model, extra))
 }
 
+/// Load an object from a URDF file (PartNet-Mobility's layout included), converted to MJCF by
+/// `flowbot_objects::urdf`. Errors name the config field: `object.joint` (unknown, fixed, no range),
+/// `object.path` (what is wrong in the file or its meshes).
+fn load_urdf_object(cfg: &UrdfObjectConfig) -> Result<ObjectModel> {
+    use flowbot_objects::urdf::{UrdfError, UrdfOptions, UrdfPart, urdf_object};
+    let options = UrdfOptions {
+        name: cfg.name.clone(),
+        scale: cfg.scale,
+        pose: cfg.pose,
+        parts: vec![UrdfPart {
+            name: cfg.part.clone(),
+            joint: cfg.joint.clone(),
+        }],
+        ..UrdfOptions::default()
+    };
+    urdf_object(&cfg.path, &options).map_err(|e| match e {
+        UrdfError::UnknownJoint { path, name, known } => TwinError::UnknownName {
+            kind: "joint",
+            name,
+            context: format!("object.joint of URDF {}", path.display()),
+            known: if known.is_empty() {
+                "(no movable joints)".into()
+            } else {
+                known.join(", ")
+            },
+        },
+        e @ (UrdfError::FixedJoint { .. }
+        | UrdfError::NoRange { .. }
+        | UrdfError::EmptyRange { .. }) => {
+            TwinError::config("object.joint", &cfg.joint, e.to_string())
+        }
+        UrdfError::InvalidOption {
+            field,
+            value,
+            reason,
+        } => TwinError::config(format!("object.{field}"), value, reason),
+        e => TwinError::config("object.path", cfg.path.display(), e.to_string()),
+    })
+}
+
 /// Assemble the scene described by `cfg` into MJCF text.
 pub fn assemble(cfg: &SceneConfig) -> Result<AssembledScene> {
     cfg.validate()?;
@@ -144,6 +184,12 @@ pub fn assemble(cfg: &SceneConfig) -> Result<AssembledScene> {
             String::new(),
         ),
         ObjectConfig::Mjcf(m) => load_mjcf_object(m)?,
+        ObjectConfig::Urdf(u) => (load_urdf_object(u)?, String::new()),
+        ObjectConfig::Benchmark(b) => (
+            flowbot_objects::benchmark::build(&b.id)
+                .map_err(|e| TwinError::config("object.id", &b.id, e.to_string()))?,
+            String::new(),
+        ),
     };
     let p = &cfg.physics;
     let c = &cfg.camera;

@@ -142,6 +142,31 @@ fn lookup(
     })
 }
 
+/// Names of the hinge and slide joints in the subtree of body `root`.
+fn movable_joints_under(model: &MjModel, root: usize) -> Vec<String> {
+    let parent = model.body_parentid();
+    (0..model.ffi().njnt as usize)
+        .filter(|&j| {
+            matches!(
+                model.jnt_type()[j],
+                mjtJoint::mjJNT_HINGE | mjtJoint::mjJNT_SLIDE
+            )
+        })
+        .filter(|&j| {
+            let mut b = model.jnt_bodyid()[j] as usize;
+            while b != root && b != 0 {
+                b = parent[b] as usize;
+            }
+            b == root
+        })
+        .filter_map(|j| {
+            model
+                .id_to_name(MjtObjBase::mjOBJ_JOINT, j)
+                .map(str::to_string)
+        })
+        .collect()
+}
+
 impl Twin {
     /// Assemble, compile and initialise the scene.
     pub fn new(config: &SceneConfig) -> Result<Self> {
@@ -149,6 +174,8 @@ impl Twin {
         let context = match &config.object {
             ObjectConfig::Cabinet(p) => format!("robot + cabinet '{}'", p.name),
             ObjectConfig::Mjcf(m) => format!("robot + object from {}", m.path.display()),
+            ObjectConfig::Urdf(u) => format!("robot + object from URDF {}", u.path.display()),
+            ObjectConfig::Benchmark(b) => format!("robot + benchmark instance '{}'", b.id),
         };
         let mut model = MjModel::from_xml_string(&scene.xml).map_err(|e| TwinError::Compile {
             context,
@@ -217,13 +244,19 @@ impl Twin {
                 &spec.body,
                 &object_ctx,
             )?;
-            let joint_id = lookup(
-                &model,
-                MjtObjBase::mjOBJ_JOINT,
-                "joint",
-                &spec.joint,
-                &object_ctx,
-            )?;
+            // An unknown name lists the object's hinge and slide joints: a body without a joint
+            // (a fixed one) cannot be a part.
+            let joint_id = model
+                .name_to_id(MjtObjBase::mjOBJ_JOINT, &spec.joint)
+                .ok_or_else(|| TwinError::UnknownName {
+                    kind: "joint",
+                    name: spec.joint.clone(),
+                    context: format!(
+                        "part '{}' of {object_ctx} (a body without a hinge or slide joint is fixed and cannot be a part)",
+                        spec.name
+                    ),
+                    known: movable_joints_under(&model, object_root).join(", "),
+                })?;
             let jt = model.jnt_type()[joint_id];
             let joint_type = match jt {
                 mjtJoint::mjJNT_HINGE => JointType::Revolute,

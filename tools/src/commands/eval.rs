@@ -44,6 +44,23 @@ pub struct EvalCmd {
     /// Start from scratch instead of resuming.
     #[arg(long)]
     fresh: bool,
+    /// Benchmark instances instead of cabinet parts: every instance of this split
+    /// (train, test_instance, test_category, or all).
+    #[arg(long)]
+    split: Option<String>,
+    /// Benchmark instances of these categories (comma separated; with --split, both filters apply).
+    #[arg(long, value_delimiter = ',')]
+    categories: Vec<String>,
+    /// Benchmark instances by id (comma separated).
+    #[arg(long, value_delimiter = ',')]
+    instances: Vec<String>,
+}
+
+/// What one episode opens: a part of the configured scene, or a benchmark instance.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord)]
+enum Unit {
+    Part(String),
+    Instance(String),
 }
 
 /// Per (policy, part) totals: episodes, Σ normalized distance, successes, limit violations,
@@ -66,9 +83,76 @@ struct Row {
     peak_force_n: f64,
     limit_violations: usize,
     fault: Option<String>,
+    /// Benchmark instance id (benchmark mode).
+    #[serde(default)]
+    instance: Option<String>,
+    /// Its category.
+    #[serde(default)]
+    category: Option<String>,
+    /// Its split.
+    #[serde(default)]
+    split: Option<String>,
+}
+
+impl Row {
+    fn unit(&self) -> Unit {
+        match &self.instance {
+            Some(i) => Unit::Instance(i.clone()),
+            None => Unit::Part(self.part.clone()),
+        }
+    }
+
+    /// Column of the tables: the category in benchmark mode, else the part.
+    fn column(&self) -> String {
+        self.category.clone().unwrap_or_else(|| self.part.clone())
+    }
 }
 
 impl EvalCmd {
+    /// The units to evaluate: benchmark instances when --split, --categories or --instances is
+    /// given, else the configured scene's parts.
+    fn units(&self) -> Result<Vec<Unit>> {
+        use flowbot_objects::benchmark::{Category, Split, ids_in, parse_id};
+        if self.split.is_none() && self.categories.is_empty() && self.instances.is_empty() {
+            return Ok(self.parts.iter().cloned().map(Unit::Part).collect());
+        }
+        let split = match self.split.as_deref() {
+            None | Some("all") => None,
+            Some(s) => Some(Split::from_name(s).with_context(|| {
+                format!("--split {s}: expected train, test_instance, test_category or all")
+            })?),
+        };
+        let mut ids = Vec::new();
+        for id in &self.instances {
+            parse_id(id)?;
+            ids.push(id.clone());
+        }
+        if self.split.is_some() || !self.categories.is_empty() {
+            let cats: Vec<Option<Category>> = if self.categories.is_empty() {
+                vec![None]
+            } else {
+                self.categories
+                    .iter()
+                    .map(|c| {
+                        Category::from_name(c).map(Some).with_context(|| {
+                            format!(
+                                "--categories: unknown category '{c}'; known: {}",
+                                Category::ALL.map(|c| c.name()).join(", ")
+                            )
+                        })
+                    })
+                    .collect::<Result<_>>()?
+            };
+            for c in cats {
+                ids.extend(ids_in(split, c));
+            }
+        }
+        ids.sort();
+        ids.dedup();
+        anyhow::ensure!(!ids.is_empty(), "no benchmark instance matches the filters");
+        Ok(ids.into_iter().map(Unit::Instance).collect())
+    }
+
     /// Run the command.
     pub fn run(self) -> Result<()> {
         anyhow::ensure!(self.seeds > 0, "--seeds must be at least 1");
@@ -96,16 +180,24 @@ impl EvalCmd {
                 }
             }
         }
-        let have: HashSet<(String, String, u64)> = done
+        let have: HashSet<(Unit, String, u64)> = done
             .iter()
-            .map(|r| (r.part.clone(), r.policy.clone(), r.seed))
+            .map(|r| (r.unit(), r.policy.clone(), r.seed))
             .collect();
+        let units = self.units()?;
+        let benchmark = matches!(units.first(), Some(Unit::Instance(_)));
+        // A benchmark instance is its own variation: one episode per instance and policy.
+        let seeds: Vec<u64> = if benchmark {
+            vec![0]
+        } else {
+            (1..=self.seeds).collect()
+        };
         let mut jobs = Vec::new();
-        for part in &self.parts {
+        for unit in &units {
             for policy in &self.policies {
-                for seed in 1..=self.seeds {
-                    if !have.contains(&(part.clone(), policy.name().to_string(), seed)) {
-                        jobs.push((part.clone(), *policy, seed));
+                for seed in &seeds {
+                    if !have.contains(&(unit.clone(), policy.name().to_string(), *seed)) {
+                        jobs.push((unit.clone(), *policy, *seed));
                     }
                 }
             }
@@ -136,16 +228,33 @@ impl EvalCmd {
         );
         let new_rows: Vec<Result<Row>> = jobs
             .par_iter()
-            .map(|(part, policy, seed)| {
-                let mut scene = varied_scene(&base, *seed);
-                scene.task.part = part.clone();
+            .map(|(unit, policy, seed)| {
+                let (scene, entry) = match unit {
+                    Unit::Part(part) => {
+                        let mut scene = varied_scene(&base, *seed);
+                        scene.task.part = part.clone();
+                        (scene, None)
+                    }
+                    Unit::Instance(id) => {
+                        let mut scene = flowbot_twin::SceneConfig::for_instance(id)?;
+                        scene.camera = base.camera.clone();
+                        scene.physics = base.physics.clone();
+                        scene.observation = base.observation.clone();
+                        let entry = flowbot_objects::benchmark::instance(id)?.entry;
+                        (scene, Some(entry))
+                    }
+                };
+                let label = match unit {
+                    Unit::Part(p) => p.clone(),
+                    Unit::Instance(i) => i.clone(),
+                };
                 let ctrl = self.episode.controller(*policy)?;
                 let ep = self.episode.episode(*seed, false)?;
                 let r = run_episode(&scene, &ctrl, &ep)
-                    .with_context(|| format!("{part} / {} / seed {seed}", policy.name()))?;
+                    .with_context(|| format!("{label} / {} / seed {seed}", policy.name()))?;
                 let m = r.metrics;
                 let row = Row {
-                    part: part.clone(),
+                    part: scene.task.part.clone(),
                     policy: policy.name().into(),
                     seed: *seed,
                     normalized_distance: m.normalized_distance,
@@ -158,6 +267,9 @@ impl EvalCmd {
                     peak_force_n: m.peak_force_n,
                     limit_violations: m.limit_violations,
                     fault: m.fault,
+                    instance: entry.as_ref().map(|e| e.id.clone()),
+                    category: entry.as_ref().map(|e| e.category.name().to_string()),
+                    split: entry.as_ref().map(|e| e.split.name().to_string()),
                 };
                 let line = serde_json::to_string(&row)?;
                 let mut f = sink.lock().expect("sink lock");
@@ -174,14 +286,17 @@ impl EvalCmd {
                 Err(e) => eprintln!("episode failed to run: {e:#}"),
             }
         }
-        done.sort_by(|a, b| (&a.part, &a.policy, a.seed).cmp(&(&b.part, &b.policy, b.seed)));
+        // Report on the requested units only (the JSONL may hold others from earlier runs).
+        let wanted: HashSet<&Unit> = units.iter().collect();
+        done.retain(|r| wanted.contains(&r.unit()));
+        done.sort_by(|a, b| (a.unit(), &a.policy, a.seed).cmp(&(b.unit(), &b.policy, b.seed)));
         // CSV.
         let mut csv = String::from(
-            "part,policy,seed,normalized_distance,success,sim_time_s,wall_time_s,replans,ee_path_length_m,part_velocity_sign_changes,peak_force_n,limit_violations,fault\n",
+            "part,policy,seed,normalized_distance,success,sim_time_s,wall_time_s,replans,ee_path_length_m,part_velocity_sign_changes,peak_force_n,limit_violations,fault,instance,category,split\n",
         );
         for r in &done {
             csv += &format!(
-                "{},{},{},{:.6},{},{:.3},{:.3},{},{:.4},{},{:.2},{},{}\n",
+                "{},{},{},{:.6},{},{:.3},{:.3},{},{:.4},{},{:.2},{},{},{},{},{}\n",
                 r.part,
                 r.policy,
                 r.seed,
@@ -194,55 +309,109 @@ impl EvalCmd {
                 r.part_velocity_sign_changes,
                 r.peak_force_n,
                 r.limit_violations,
-                r.fault.as_deref().unwrap_or("").replace(',', ";")
+                r.fault.as_deref().unwrap_or("").replace(',', ";"),
+                r.instance.as_deref().unwrap_or(""),
+                r.category.as_deref().unwrap_or(""),
+                r.split.as_deref().unwrap_or("")
             );
         }
         std::fs::write(self.out.join("results.csv"), csv)?;
-        // Aggregates.
-        let mut agg: BTreeMap<(String, String), Agg> = BTreeMap::new();
+        // Aggregates per (group, policy, column): the group is the split in benchmark mode.
+        let mut agg: BTreeMap<(String, String, String), Agg> = BTreeMap::new();
         for r in &done {
-            let e = agg.entry((r.policy.clone(), r.part.clone())).or_default();
+            let group = r.split.clone().unwrap_or_default();
+            let e = agg
+                .entry((group, r.policy.clone(), r.column()))
+                .or_default();
             e.0 += 1;
             e.1 += r.normalized_distance;
             e.2 += r.success as usize;
             e.3 += r.limit_violations;
             e.4 += r.wall_time_s;
         }
-        let parts: Vec<String> = self.parts.clone();
         let policies: Vec<String> = self.policies.iter().map(|p| p.name().to_string()).collect();
-        let cell = |p: &str, part: &str, f: &dyn Fn(&Agg) -> String| {
-            agg.get(&(p.to_string(), part.to_string()))
-                .map(f)
-                .unwrap_or_else(|| "—".into())
+        let groups: Vec<(String, &str)> = if benchmark {
+            [
+                ("test_instance", "Training categories, novel instances"),
+                ("test_category", "Held-out categories"),
+                ("train", "Training categories, training instances"),
+            ]
+            .into_iter()
+            .filter(|(g, _)| done.iter().any(|r| r.split.as_deref() == Some(*g)))
+            .map(|(g, t)| (g.to_string(), t))
+            .collect()
+        } else {
+            vec![(String::new(), "")]
         };
-        let table = |title: &str, f: &dyn Fn(&Agg) -> String| {
-            let mut t = format!(
-                "## {title}\n\n| method | {} |\n|---|{}\n",
-                parts.join(" | "),
-                "---|".repeat(parts.len())
+        let mut md = String::new();
+        for (group, title) in &groups {
+            // Columns in benchmark order (categories) or in the order given (parts).
+            let columns: Vec<String> = if benchmark {
+                flowbot_objects::benchmark::Category::ALL
+                    .iter()
+                    .map(|c| c.name().to_string())
+                    .filter(|c| agg.keys().any(|(g, _, col)| g == group && col == c))
+                    .collect()
+            } else {
+                self.parts.clone()
+            };
+            let cell = |p: &str, col: &str, f: &dyn Fn(&Agg) -> String| {
+                agg.get(&(group.clone(), p.to_string(), col.to_string()))
+                    .map(f)
+                    .unwrap_or_else(|| "—".into())
+            };
+            let table = |name: &str, f: &dyn Fn(&Agg) -> String, mean: &dyn Fn(&Agg) -> f64| {
+                let heading = if title.is_empty() {
+                    format!("## {name}\n\n")
+                } else {
+                    format!("## {title}: {name}\n\n")
+                };
+                let avg = if benchmark { " mean |" } else { "" };
+                let mut t = format!(
+                    "{heading}| method | {} |{avg}\n|---|{}{}\n",
+                    columns.join(" | "),
+                    "---|".repeat(columns.len()),
+                    if benchmark { "---|" } else { "" }
+                );
+                for p in &policies {
+                    let cells: Vec<String> = columns.iter().map(|c| cell(p, c, f)).collect();
+                    let m = if benchmark {
+                        // Mean over categories (each category weighs the same, as in the paper).
+                        let v: Vec<f64> = columns
+                            .iter()
+                            .filter_map(|c| agg.get(&(group.clone(), p.clone(), c.clone())))
+                            .map(mean)
+                            .collect();
+                        format!(" {:.3} |", v.iter().sum::<f64>() / v.len().max(1) as f64)
+                    } else {
+                        String::new()
+                    };
+                    t += &format!("| {p} | {} |{m}\n", cells.join(" | "));
+                }
+                t
+            };
+            md += &table(
+                "Normalized distance ↓ (mean over episodes)",
+                &|a| format!("{:.3}", a.1 / a.0 as f64),
+                &|a| a.1 / a.0 as f64,
             );
-            for p in &policies {
-                let cells: Vec<String> = parts.iter().map(|part| cell(p, part, f)).collect();
-                t += &format!("| {p} | {} |\n", cells.join(" | "));
-            }
-            t
-        };
-        let mut md = table("Normalized distance ↓ (mean over seeds)", &|a| {
-            format!("{:.3}", a.1 / a.0 as f64)
-        });
-        md += "\n";
-        md += &table("Success rate ↑ (normalized distance ≤ 0.1)", &|a| {
-            format!("{:.0} % ({}/{})", 100.0 * a.2 as f64 / a.0 as f64, a.2, a.0)
-        });
+            md += "\n";
+            md += &table(
+                "Success rate ↑ (normalized distance ≤ 0.1)",
+                &|a| format!("{:.0} % ({}/{})", 100.0 * a.2 as f64 / a.0 as f64, a.2, a.0),
+                &|a| a.2 as f64 / a.0 as f64,
+            );
+            md += "\n";
+        }
         let violations: usize = done.iter().map(|r| r.limit_violations).sum();
         md += &format!(
-            "\n{} episodes; limit violations over all episodes: {violations}.\n",
+            "{} episodes; limit violations over all episodes: {violations}.\n",
             done.len()
         );
         std::fs::write(self.out.join("table.md"), &md)?;
         let summary: Vec<_> = agg
             .iter()
-            .map(|((p, part), a)| serde_json::json!({"policy": p, "part": part, "episodes": a.0, "mean_normalized_distance": a.1 / a.0 as f64, "success_rate": a.2 as f64 / a.0 as f64, "limit_violations": a.3, "mean_wall_time_s": a.4 / a.0 as f64}))
+            .map(|((g, p, col), a)| serde_json::json!({"split": g, "policy": p, "part_or_category": col, "episodes": a.0, "mean_normalized_distance": a.1 / a.0 as f64, "success_rate": a.2 as f64 / a.0 as f64, "limit_violations": a.3, "mean_wall_time_s": a.4 / a.0 as f64}))
             .collect();
         std::fs::write(
             self.out.join("summary.json"),

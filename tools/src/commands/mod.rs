@@ -19,6 +19,11 @@ pub fn load_config(args: &SceneArgs) -> Result<SceneConfig> {
         Some(p) => SceneConfig::from_toml_file(p)?,
         None => SceneConfig::default(),
     };
+    if let Some(id) = &args.instance {
+        let inst = SceneConfig::for_instance(id)?;
+        cfg.object = inst.object;
+        cfg.task.part = inst.task.part;
+    }
     if let Some(part) = &args.part {
         cfg.task.part = part.clone();
     }

@@ -1,0 +1,473 @@
+//! The procedural benchmark: 21 categories shaped like the paper's PartNet-Mobility split — 11
+//! training categories whose instances are split into train and test, and 10 categories held out
+//! entirely — with stable instance ids (`microwave-0007`), fixed seeds and a manifest.
+//!
+//! Every instance is placed in front of the robot: the target part's handle goes to a point the
+//! Sawyer reaches for that kind of motion (see [`placement`]), with a seeded jitter.
+
+use serde::{Deserialize, Serialize};
+
+use crate::builder::finish;
+use crate::families::{self, Generated, Generator, Motion, Rng};
+use crate::model::{JointType, ObjectModel, Pose};
+
+/// Train instances per training category.
+pub const TRAIN_PER_CATEGORY: usize = 24;
+/// Test instances per training category (novel instances of a seen category).
+pub const TEST_PER_TRAIN_CATEGORY: usize = 8;
+/// Instances per held-out category.
+pub const PER_HELD_OUT_CATEGORY: usize = 20;
+
+/// The 21 categories.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Category {
+    /// Stapler (training).
+    Stapler,
+    /// Trash can (training).
+    TrashCan,
+    /// Storage furniture (training).
+    StorageFurniture,
+    /// Window (training).
+    Window,
+    /// Toilet (training).
+    Toilet,
+    /// Laptop (training).
+    Laptop,
+    /// Kettle (training).
+    Kettle,
+    /// Switch (training).
+    Switch,
+    /// Refrigerator (training).
+    Refrigerator,
+    /// Folding chair (training).
+    FoldingChair,
+    /// Microwave (training).
+    Microwave,
+    /// Bucket (held out).
+    Bucket,
+    /// Safe (held out).
+    Safe,
+    /// Phone (held out).
+    Phone,
+    /// Kitchen pot (held out).
+    KitchenPot,
+    /// Box (held out).
+    Box,
+    /// Table (held out).
+    Table,
+    /// Dishwasher (held out).
+    Dishwasher,
+    /// Oven (held out).
+    Oven,
+    /// Washing machine (held out).
+    WashingMachine,
+    /// Door (held out).
+    Door,
+}
+
+impl Category {
+    /// Every category, training categories first, in the paper's order.
+    pub const ALL: [Category; 21] = [
+        Category::Stapler,
+        Category::TrashCan,
+        Category::StorageFurniture,
+        Category::Window,
+        Category::Toilet,
+        Category::Laptop,
+        Category::Kettle,
+        Category::Switch,
+        Category::Refrigerator,
+        Category::FoldingChair,
+        Category::Microwave,
+        Category::Bucket,
+        Category::Safe,
+        Category::Phone,
+        Category::KitchenPot,
+        Category::Box,
+        Category::Table,
+        Category::Dishwasher,
+        Category::Oven,
+        Category::WashingMachine,
+        Category::Door,
+    ];
+
+    /// The id prefix (`trash_can`, …).
+    pub fn name(self) -> &'static str {
+        match self {
+            Category::Stapler => "stapler",
+            Category::TrashCan => "trash_can",
+            Category::StorageFurniture => "storage_furniture",
+            Category::Window => "window",
+            Category::Toilet => "toilet",
+            Category::Laptop => "laptop",
+            Category::Kettle => "kettle",
+            Category::Switch => "switch",
+            Category::Refrigerator => "refrigerator",
+            Category::FoldingChair => "folding_chair",
+            Category::Microwave => "microwave",
+            Category::Bucket => "bucket",
+            Category::Safe => "safe",
+            Category::Phone => "phone",
+            Category::KitchenPot => "kitchen_pot",
+            Category::Box => "box",
+            Category::Table => "table",
+            Category::Dishwasher => "dishwasher",
+            Category::Oven => "oven",
+            Category::WashingMachine => "washing_machine",
+            Category::Door => "door",
+        }
+    }
+
+    /// The category with this id prefix.
+    pub fn from_name(s: &str) -> Option<Category> {
+        Category::ALL.iter().copied().find(|c| c.name() == s)
+    }
+
+    /// One of the 11 training categories (else held out).
+    pub fn is_training(self) -> bool {
+        (self as usize) < 11
+    }
+
+    fn generator(self) -> Generator {
+        match self {
+            Category::Stapler => families::stapler::generate,
+            Category::TrashCan => families::trash_can::generate,
+            Category::StorageFurniture => families::storage_furniture::generate,
+            Category::Window => families::window::generate,
+            Category::Toilet => families::toilet::generate,
+            Category::Laptop => families::laptop::generate,
+            Category::Kettle => families::kettle::generate,
+            Category::Switch => families::switch::generate,
+            Category::Refrigerator => families::refrigerator::generate,
+            Category::FoldingChair => families::folding_chair::generate,
+            Category::Microwave => families::microwave::generate,
+            Category::Bucket => families::bucket::generate,
+            Category::Safe => families::safe::generate,
+            Category::Phone => families::phone::generate,
+            Category::KitchenPot => families::kitchen_pot::generate,
+            Category::Box => families::box_::generate,
+            Category::Table => families::table::generate,
+            Category::Dishwasher => families::dishwasher::generate,
+            Category::Oven => families::oven::generate,
+            Category::WashingMachine => families::washing_machine::generate,
+            Category::Door => families::door::generate,
+        }
+    }
+
+    /// Number of instances.
+    pub fn count(self) -> usize {
+        if self.is_training() {
+            TRAIN_PER_CATEGORY + TEST_PER_TRAIN_CATEGORY
+        } else {
+            PER_HELD_OUT_CATEGORY
+        }
+    }
+}
+
+/// Which part of the benchmark an instance belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Split {
+    /// Training instance of a training category.
+    Train,
+    /// Novel instance of a training category (the paper's "train categories, test instances").
+    TestInstance,
+    /// Instance of a held-out category.
+    TestCategory,
+}
+
+impl Split {
+    /// Text form.
+    pub fn name(self) -> &'static str {
+        match self {
+            Split::Train => "train",
+            Split::TestInstance => "test_instance",
+            Split::TestCategory => "test_category",
+        }
+    }
+
+    /// Parse the text form.
+    pub fn from_name(s: &str) -> Option<Split> {
+        [Split::Train, Split::TestInstance, Split::TestCategory]
+            .into_iter()
+            .find(|x| x.name() == s)
+    }
+}
+
+/// One line of the manifest.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ManifestEntry {
+    /// Stable id, `{category}-{index:04}`.
+    pub id: String,
+    /// Category.
+    pub category: Category,
+    /// Split.
+    pub split: Split,
+    /// Seed of the generator.
+    pub seed: u64,
+    /// Target part (short name).
+    pub part: String,
+    /// Its MJCF joint name.
+    pub joint: String,
+    /// Joint type.
+    pub joint_type: JointType,
+    /// Start ("closed") joint value [rad] or [m].
+    pub closed: f64,
+    /// Goal ("open") joint value [rad] or [m].
+    pub open: f64,
+    /// How the target moves.
+    pub motion: Motion,
+    /// Handle height above the floor at the start [m].
+    pub handle_height_m: f64,
+}
+
+/// A generated instance.
+#[derive(Debug, Clone)]
+pub struct Instance {
+    /// Its manifest line.
+    pub entry: ManifestEntry,
+    /// The object, placed.
+    pub model: ObjectModel,
+    /// Parameters the generator drew, in order (name, value; lengths [m], angles [rad]).
+    pub params: Vec<(String, f64)>,
+    /// Where the object stands.
+    pub pose: Pose,
+    /// Height of the stand under it [m] (0: on the floor).
+    pub stand_m: f64,
+    /// Target handle in the world at the start [m].
+    pub handle_world_m: [f64; 3],
+}
+
+/// An id that is not in the benchmark.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BenchmarkError {
+    /// Malformed or unknown id.
+    #[error(
+        "unknown benchmark instance '{id}': ids are <category>-<index>, e.g. microwave-0007; categories: {categories}"
+    )]
+    UnknownId {
+        /// The id given.
+        id: String,
+        /// Known categories.
+        categories: String,
+    },
+    /// Index beyond the category's instances.
+    #[error("benchmark instance '{id}': category '{category}' has instances 0 … {last}")]
+    IndexOutOfRange {
+        /// The id given.
+        id: String,
+        /// Category name.
+        category: String,
+        /// Last valid index.
+        last: usize,
+    },
+}
+
+/// Seed of instance `index` of `category` (FNV-1a of the category name, mixed with the index).
+pub fn seed_of(category: Category, index: usize) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in category.name().bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+}
+
+/// Split of instance `index` of `category`.
+pub fn split_of(category: Category, index: usize) -> Split {
+    if !category.is_training() {
+        Split::TestCategory
+    } else if index < TRAIN_PER_CATEGORY {
+        Split::Train
+    } else {
+        Split::TestInstance
+    }
+}
+
+/// The world point where the target's handle starts, and the yaw of the object, for a motion
+/// kind. The door and drawer points are those of the default cabinet, whose placement was found by
+/// a grid search over episode success; the others put the handle where the part's whole path stays
+/// within the arm's reach from the robot's side.
+pub fn placement(motion: Motion) -> ([f64; 3], f64) {
+    match motion {
+        Motion::VerticalDoor => ([0.92, -0.26, 1.00], -0.6),
+        Motion::Drawer => ([0.79, -0.45, 1.15], -0.6),
+        Motion::Slide => ([0.80, -0.42, 1.05], -0.6),
+        Motion::DropDown => ([0.86, -0.40, 1.10], -0.6),
+        Motion::Lid => ([0.72, -0.40, 0.85], -0.6),
+        Motion::Lever => ([0.80, -0.40, 0.95], -0.6),
+        Motion::Lift => ([0.72, -0.40, 0.90], -0.6),
+    }
+}
+
+/// Parse an id into its category and index.
+pub fn parse_id(id: &str) -> Result<(Category, usize), BenchmarkError> {
+    let unknown = || BenchmarkError::UnknownId {
+        id: id.into(),
+        categories: Category::ALL
+            .iter()
+            .map(|c| c.name())
+            .collect::<Vec<_>>()
+            .join(", "),
+    };
+    let (cat, idx) = id.rsplit_once('-').ok_or_else(unknown)?;
+    let category = Category::from_name(cat).ok_or_else(unknown)?;
+    let index: usize = idx.parse().map_err(|_| unknown())?;
+    if index >= category.count() {
+        return Err(BenchmarkError::IndexOutOfRange {
+            id: id.into(),
+            category: cat.into(),
+            last: category.count() - 1,
+        });
+    }
+    Ok((category, index))
+}
+
+/// Generate instance `id`.
+pub fn instance(id: &str) -> Result<Instance, BenchmarkError> {
+    let (category, index) = parse_id(id)?;
+    Ok(generate(category, index))
+}
+
+/// The object of instance `id` (the same as `instance(id)?.model`).
+pub fn build(id: &str) -> Result<ObjectModel, BenchmarkError> {
+    Ok(instance(id)?.model)
+}
+
+fn generate(category: Category, index: usize) -> Instance {
+    let id = format!("{}-{index:04}", category.name());
+    let seed = seed_of(category, index);
+    let mut rng = Rng::new(seed);
+    let g: Generated = (category.generator())(&mut rng);
+    let (target, yaw0) = placement(g.motion);
+    // Jitter: ±3 cm in x and y, ±2 cm in height, ±0.06 rad of yaw.
+    let jx = rng.p("place_dx_m", -0.03, 0.03);
+    let jy = rng.p("place_dy_m", -0.03, 0.03);
+    let jz = rng.p("place_dz_m", -0.02, 0.02);
+    let yaw = yaw0 + rng.p("place_dyaw_rad", -0.06, 0.06);
+    let h = g.handle;
+    // Raise the object on a stand until its handle is at the target height (never lower it).
+    let stand = (target[2] + jz - h[2]).max(0.0);
+    let (s, c) = yaw.sin_cos();
+    let hx = c * h[0] - s * h[1];
+    let hy = s * h[0] + c * h[1];
+    let pose = Pose {
+        position_m: [target[0] + jx - hx, target[1] + jy - hy, 0.0],
+        yaw_rad: yaw,
+    };
+    let handle_world = [target[0] + jx, target[1] + jy, h[2] + stand];
+    let model = finish(&id, g.root, &g.parts, pose, stand, g.free_base, g.look);
+    let part = model
+        .part(&g.target)
+        .expect("generator names its target")
+        .clone();
+    Instance {
+        entry: ManifestEntry {
+            id: id.clone(),
+            category,
+            split: split_of(category, index),
+            seed,
+            part: part.name.clone(),
+            joint: part.joint.clone(),
+            joint_type: part.joint_type,
+            closed: part.closed,
+            open: part.open,
+            motion: g.motion,
+            handle_height_m: handle_world[2],
+        },
+        model,
+        params: rng.params,
+        pose,
+        stand_m: stand,
+        handle_world_m: handle_world,
+    }
+}
+
+/// Every instance id, category by category.
+pub fn ids() -> Vec<String> {
+    Category::ALL
+        .iter()
+        .flat_map(|c| (0..c.count()).map(move |i| format!("{}-{i:04}", c.name())))
+        .collect()
+}
+
+/// The manifest: one entry per instance, in id order.
+pub fn manifest() -> Vec<ManifestEntry> {
+    Category::ALL
+        .iter()
+        .flat_map(|c| (0..c.count()).map(move |i| generate(*c, i).entry))
+        .collect()
+}
+
+/// Ids of one split (and optionally one category).
+pub fn ids_in(split: Option<Split>, category: Option<Category>) -> Vec<String> {
+    Category::ALL
+        .iter()
+        .filter(|c| category.is_none_or(|k| k == **c))
+        .flat_map(|c| {
+            (0..c.count())
+                .filter(move |i| split.is_none_or(|s| split_of(*c, *i) == s))
+                .map(move |i| format!("{}-{i:04}", c.name()))
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn when_ids_are_parsed_expect_round_trip_and_named_errors() {
+        for id in ids() {
+            let (c, i) = parse_id(&id).unwrap();
+            assert_eq!(format!("{}-{i:04}", c.name()), id);
+        }
+        assert!(matches!(
+            parse_id("spaceship-0001"),
+            Err(BenchmarkError::UnknownId { .. })
+        ));
+        assert!(matches!(
+            parse_id("microwave-9999"),
+            Err(BenchmarkError::IndexOutOfRange { .. })
+        ));
+        assert!(matches!(
+            parse_id("microwave"),
+            Err(BenchmarkError::UnknownId { .. })
+        ));
+    }
+
+    #[test]
+    fn when_instances_are_generated_twice_expect_identical_models() {
+        for c in Category::ALL {
+            let id = format!("{}-0003", c.name());
+            let a = instance(&id).unwrap();
+            let b = instance(&id).unwrap();
+            assert_eq!(a.model, b.model, "{id}");
+            assert_eq!(a.params, b.params, "{id}");
+        }
+    }
+
+    #[test]
+    fn when_the_split_is_counted_expect_the_paper_shape() {
+        let m = manifest();
+        let train_cats: std::collections::BTreeSet<_> = m
+            .iter()
+            .filter(|e| e.split == Split::Train)
+            .map(|e| e.category)
+            .collect();
+        assert_eq!(train_cats.len(), 11);
+        assert!(
+            m.iter()
+                .all(|e| e.category.is_training() != (e.split == Split::TestCategory))
+        );
+        assert_eq!(
+            m.iter().filter(|e| e.split == Split::TestCategory).count(),
+            10 * PER_HELD_OUT_CATEGORY
+        );
+        assert_eq!(
+            m.iter().filter(|e| e.split == Split::Train).count(),
+            11 * TRAIN_PER_CATEGORY
+        );
+    }
+}

@@ -1,0 +1,66 @@
+//! Kettle: a cylindrical body (150–200 mm diameter, 180–240 mm high) with a carrying handle at the
+//! back and a hinged lid on top.
+
+use super::parts::{Dyn, Handle, lid};
+use super::{Generated, Motion, Rng, colours};
+use crate::builder::{Body, Class, Look};
+
+/// Generate one kettle.
+pub fn generate(r: &mut Rng) -> Generated {
+    let rad = r.p("radius_m", 0.075, 0.10);
+    let h = r.p("height_m", 0.18, 0.24);
+    let lid_d = r.p("lid_size_m", 0.10, 0.13);
+    let mut root = Body::new("base", [0.0; 3]);
+    root.cylinder("body", [0.0, 0.0, 0.0], [0.0, 0.0, h], rad, Class::Body);
+    root.capsule(
+        "grip_top",
+        [rad - 0.01, 0.0, h - 0.02],
+        [rad + 0.07, 0.0, h - 0.05],
+        0.012,
+        Class::Body,
+    );
+    root.capsule(
+        "grip_back",
+        [rad + 0.07, 0.0, h - 0.05],
+        [rad + 0.05, 0.0, 0.05],
+        0.012,
+        Class::Body,
+    );
+    root.capsule(
+        "spout",
+        [-rad + 0.01, 0.0, h * 0.5],
+        [-rad - 0.04, 0.0, h * 0.7],
+        0.012,
+        Class::Body,
+    );
+    let l = lid(
+        "lid",
+        [lid_d / 2.0, 0.0, h + 0.001],
+        lid_d,
+        lid_d,
+        0.012,
+        0.035,
+        Handle::draw(r, 0.05, 0.07),
+        1.9,
+        r.p("goal_rad", 1.3, 1.5),
+        Dyn {
+            damping: r.u(0.05, 0.2),
+            frictionloss: r.u(0.02, 0.1),
+        },
+    );
+    let handle = l.handle;
+    root.child(l.body);
+    Generated {
+        root,
+        parts: vec![l.decl],
+        target: "lid".into(),
+        handle,
+        motion: Motion::Lid,
+        look: Look {
+            density_kg_m3: 800.0,
+            body_rgba: colours::STEEL,
+            front_rgba: colours::PLASTIC,
+        },
+        free_base: false,
+    }
+}

@@ -1,0 +1,50 @@
+//! Trash can with a lid hinged at the back (kitchen bins: 250–350 mm wide and deep, 450–650 mm
+//! high).
+
+use super::parts::{Dyn, Handle, carcass, lid};
+use super::{Generated, Motion, Rng, colours};
+use crate::builder::{Body, Look};
+
+/// Generate one trash can.
+pub fn generate(r: &mut Rng) -> Generated {
+    let w = r.p("width_m", 0.26, 0.34);
+    let d = r.p("depth_m", 0.26, 0.34);
+    let h = r.p("height_m", 0.45, 0.60);
+    let t = 0.01;
+    let mut root = Body::new("base", [0.0; 3]);
+    carcass(&mut root, "", d, w, h - t, t, 0.0);
+    // Closed front (a bin is a box): the carcass helper leaves it open.
+    root.span(
+        "front",
+        [-d / 2.0, -w / 2.0, 0.0],
+        [-d / 2.0 + t, w / 2.0, h - t],
+        crate::builder::Class::Body,
+    );
+    let l = lid(
+        "lid",
+        [d / 2.0, 0.0, h - t + 0.001],
+        d + 0.01,
+        w + 0.01,
+        0.015,
+        0.05,
+        Handle::draw(r, 0.10, 0.16),
+        r.p("lid_range_rad", 1.7, 1.9),
+        r.p("goal_rad", 1.3, 1.45),
+        Dyn::hinge(r),
+    );
+    let handle = l.handle;
+    root.child(l.body);
+    Generated {
+        root,
+        parts: vec![l.decl],
+        target: "lid".into(),
+        handle,
+        motion: Motion::Lid,
+        look: Look {
+            density_kg_m3: 900.0,
+            body_rgba: colours::STEEL,
+            front_rgba: colours::PLASTIC,
+        },
+        free_base: false,
+    }
+}
