@@ -327,7 +327,23 @@ pub fn parse_id(id: &str) -> Result<(Category, usize), BenchmarkError> {
 /// Generate instance `id`.
 pub fn instance(id: &str) -> Result<Instance, BenchmarkError> {
     let (category, index) = parse_id(id)?;
-    Ok(generate(category, index))
+    Ok(generate(category, index, None))
+}
+
+/// Where to put an instance instead of its category's [`placement`]: the world point for the
+/// target handle at the start [m] and the object's yaw [rad] (the seeded jitter still applies).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Placement {
+    /// Handle position at the start [m].
+    pub handle_m: [f64; 3],
+    /// Yaw of the object [rad].
+    pub yaw_rad: f64,
+}
+
+/// Generate instance `id`, placed at `placement` when given.
+pub fn instance_placed(id: &str, placement: Option<Placement>) -> Result<Instance, BenchmarkError> {
+    let (category, index) = parse_id(id)?;
+    Ok(generate(category, index, placement))
 }
 
 /// The object of instance `id` (the same as `instance(id)?.model`).
@@ -335,12 +351,18 @@ pub fn build(id: &str) -> Result<ObjectModel, BenchmarkError> {
     Ok(instance(id)?.model)
 }
 
-fn generate(category: Category, index: usize) -> Instance {
+fn generate(category: Category, index: usize, placed: Option<Placement>) -> Instance {
     let id = format!("{}-{index:04}", category.name());
     let seed = seed_of(category, index);
     let mut rng = Rng::new(seed);
-    let g: Generated = (category.generator())(&mut rng);
-    let (target, yaw0) = placement(g.motion);
+    let mut g: Generated = (category.generator())(&mut rng);
+    // Parts that gravity would move stay where they are left (friction stay hinges, balanced
+    // doors): otherwise a lid let go short of vertical falls shut.
+    hold_parts(&mut g.root, g.look.density_kg_m3);
+    let (target, yaw0) = match placed {
+        Some(p) => (p.handle_m, p.yaw_rad),
+        None => placement(g.motion),
+    };
     // Jitter: ±3 cm in x and y, ±2 cm in height, ±0.06 rad of yaw.
     let jx = rng.p("place_dx_m", -0.03, 0.03);
     let jy = rng.p("place_dy_m", -0.03, 0.03);
@@ -384,6 +406,18 @@ fn generate(category: Category, index: usize) -> Instance {
     }
 }
 
+/// Hold factor of [`Body::hold_against_gravity`] for every movable part.
+pub const HOLD_FACTOR: f64 = 1.5;
+
+fn hold_parts(b: &mut crate::builder::Body, density: f64) {
+    if b.joint.is_some() {
+        b.hold_against_gravity(density, HOLD_FACTOR);
+    }
+    for c in &mut b.children {
+        hold_parts(c, density);
+    }
+}
+
 /// Every instance id, category by category.
 pub fn ids() -> Vec<String> {
     Category::ALL
@@ -396,7 +430,7 @@ pub fn ids() -> Vec<String> {
 pub fn manifest() -> Vec<ManifestEntry> {
     Category::ALL
         .iter()
-        .flat_map(|c| (0..c.count()).map(move |i| generate(*c, i).entry))
+        .flat_map(|c| (0..c.count()).map(move |i| generate(*c, i, None).entry))
         .collect()
 }
 

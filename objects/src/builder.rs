@@ -212,6 +212,70 @@ impl Body {
         self
     }
 
+    /// Mass [kg] and centre of mass (own frame) [m] of this body's subtree at joint value 0, with
+    /// `density` for structure and fronts and 2,700 kg/m³ for handles.
+    pub fn mass_properties(&self, density: f64) -> (f64, V3) {
+        let mut m = 0.0;
+        let mut c = [0.0; 3];
+        for g in &self.geoms {
+            let rho = if g.class == Class::Handle {
+                2700.0
+            } else {
+                density
+            };
+            let (v, p) = match &g.shape {
+                Shape::Box { pos, half } => (8.0 * half[0] * half[1] * half[2], *pos),
+                Shape::Capsule { from, to, radius } | Shape::Cylinder { from, to, radius } => {
+                    let l = ((to[0] - from[0]).powi(2)
+                        + (to[1] - from[1]).powi(2)
+                        + (to[2] - from[2]).powi(2))
+                    .sqrt();
+                    (
+                        std::f64::consts::PI * radius * radius * l,
+                        scale(add(*from, *to), 0.5),
+                    )
+                }
+            };
+            m += rho * v;
+            for k in 0..3 {
+                c[k] += rho * v * p[k];
+            }
+        }
+        for ch in &self.children {
+            let (mc, cc) = ch.mass_properties(density);
+            m += mc;
+            for k in 0..3 {
+                c[k] += mc * (cc[k] + ch.pos[k]);
+            }
+        }
+        if m > 0.0 {
+            c = scale(c, 1.0 / m);
+        }
+        (m, c)
+    }
+
+    /// Raise the joint's friction loss to `factor` × the largest gravity load on it (torque of a
+    /// hinge whose axis is not vertical, weight on a slide that is not horizontal), so the part
+    /// stays where it is left, like a friction stay hinge or a counterbalanced door.
+    pub fn hold_against_gravity(&mut self, density: f64, factor: f64) {
+        let (m, c) = self.mass_properties(density);
+        let Some(j) = &mut self.joint else { return };
+        let a = j.axis;
+        let load = match j.kind {
+            // Largest torque over the motion: weight × distance of the COM from the axis,
+            // projected on the plane the gravity torque acts in (|a × ẑ|).
+            JointType::Revolute => {
+                let horiz = (a[0] * a[0] + a[1] * a[1]).sqrt();
+                let dot = c[0] * a[0] + c[1] * a[1] + c[2] * a[2];
+                let perp = [c[0] - dot * a[0], c[1] - dot * a[1], c[2] - dot * a[2]];
+                let r = (perp[0] * perp[0] + perp[1] * perp[1] + perp[2] * perp[2]).sqrt();
+                m * 9.81 * r * horiz
+            }
+            JointType::Prismatic => m * 9.81 * a[2].abs(),
+        };
+        j.frictionloss = j.frictionloss.max(factor * load);
+    }
+
     /// Add a child body.
     pub fn child(&mut self, b: Body) -> &mut Self {
         self.children.push(b);

@@ -29,6 +29,10 @@
 //! Mesh file names are resolved against the URDF's folder; `package://pkg/rest` is looked up as
 //! `pkg/rest` in the URDF's folder and its ancestors, `file://` is stripped.
 
+// The error names file, line, element, attribute, value and link or joint as typed fields; it is
+// built only on the (cold) failure path of a one-off file conversion, so its size does not matter.
+#![allow(clippy::result_large_err)]
+
 use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

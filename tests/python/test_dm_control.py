@@ -21,6 +21,7 @@ from dm_control import mjcf  # noqa: E402
 
 ENV = "FLOWBOT_MJCF_DIR"
 STEPS = 500
+FREE = 0  # mjJNT_FREE
 
 
 def _mjcf_dir():
@@ -68,21 +69,22 @@ def test_object_parses_attaches_and_simulates(path):
     assert joints, f"{path.name}: an articulated object without joints"
     names = [j.name for j in joints]
     assert all(names), f"{path.name}: unnamed joint(s): {names}"
-    types = {j.name: (j.type or "hinge") if j.tag == "joint" else "free" for j in joints}
 
-    # The object alone compiles too (what MuJoCo's `simulate` would load).
-    mjcf.Physics.from_mjcf_model(model)
+    # The object alone compiles too (what MuJoCo's `simulate` would load); its compiled joint
+    # types (defaults classes applied) are what the attached copy must have.
+    alone = mjcf.Physics.from_mjcf_model(model)
+    types = {n: int(alone.model.jnt_type[alone.model.name2id(n, "joint")]) for n in names}
 
     # A free-standing base: MuJoCo allows a free joint only on a top-level body, and an attached
     # model's bodies hang below the attachment frame, so (as dm_control's composer does for free
     # entities) the free joint moves from the object's root body to the attachment frame.
-    free = [j for j in joints if j.tag == "freejoint" or j.type == "free"]
+    free = [j for j in joints if types[j.name] == FREE]
     for j in free:
         assert j.parent.parent.tag == "worldbody", (
             f"{path.name}: free joint {j.name!r} is not on a top-level body"
         )
         j.remove()
-    names = [n for n in names if types[n] != "free"]
+    names = [n for n in names if types[n] != FREE]
 
     arena = _arena()
     attachment_frame = arena.attach(model)
@@ -100,9 +102,10 @@ def test_object_parses_attaches_and_simulates(path):
         assert element.full_identifier == full
         jnt_id = physics.model.name2id(full, "joint")
         jnt_type = int(physics.model.jnt_type[jnt_id])
-        expected = {"free": 0, "ball": 1, "slide": 2, "hinge": 3}[types[name]]
-        assert jnt_type == expected, f"{path.name}: joint {full!r} has type {jnt_type}"
-    n_free = int(np.sum(physics.model.jnt_type == 0))
+        assert jnt_type == types[name], (
+            f"{path.name}: joint {full!r} has type {jnt_type}, alone {types[name]}"
+        )
+    n_free = int(np.sum(physics.model.jnt_type == FREE))
     assert n_free == len(free), f"{path.name}: {n_free} free joints, expected {len(free)}"
     assert physics.model.njnt == len(names) + len(free), (
         f"{path.name}: the arena has {physics.model.njnt} joints, "

@@ -126,7 +126,11 @@ fn when_the_partnet_fixture_is_loaded_expect_its_door_in_front_of_the_robot() {
     // One part (the door: panel, bar, two posts); the rest (carcass and drawer) is the base.
     let count = |seg: Segment| twin.geom_segments().iter().filter(|s| **s == seg).count();
     assert_eq!(count(Segment::Part(0)), 4, "door geoms");
-    assert_eq!(count(Segment::ObjectBase), 6 + 8, "carcass and drawer geoms");
+    assert_eq!(
+        count(Segment::ObjectBase),
+        6 + 8,
+        "carcass and drawer geoms"
+    );
     // The door front faces the robot: its panel's centre is nearer the origin than the carcass'.
     let door_body = part.body_id;
     let d = twin.data().xipos()[door_body];
@@ -159,16 +163,16 @@ fn when_the_drawer_is_pulled_expect_its_slide_to_travel_its_range_and_back() {
     let part = &twin.parts()[twin.target_part()];
     assert_eq!(part.joint_type, JointType::Prismatic);
     assert_eq!((part.closed, part.open), (0.0, FIXTURE_DRAWER_TRAVEL_M));
-    let (max, end) = push(&mut twin, 20.0, 1.0);
+    let mass = twin.model().body_mass()[part.body_id];
+    assert!((1.0..10.0).contains(&mass), "drawer mass {mass} kg");
+    let (max, end) = push(&mut twin, 8.0, 1.0);
     let hi = FIXTURE_DRAWER_TRAVEL_M;
-    assert!(
-        max < hi + 0.005,
-        "the drawer passed its limit: {max} > {hi}"
-    );
-    assert!((end - hi).abs() < 0.005, "the drawer stopped at {end}");
+    // MuJoCo's limits are soft: the drawer hits its stop at about 0.8 m/s and rebounds.
+    assert!(max < hi + 0.01, "the drawer passed its limit: {max} > {hi}");
+    assert!((end - hi).abs() < 0.002, "the drawer stopped at {end}");
     let (min, end) = push(&mut twin, -8.0, 1.0);
     assert!(
-        min > -0.005 && end.abs() < 0.005,
+        min > -0.01 && end.abs() < 0.002,
         "closed to {end} (min {min})"
     );
 }

@@ -79,7 +79,7 @@ fn when_generated_objects_are_loaded_by_dm_control_expect_they_parse_attach_and_
             "-m",
             "pytest",
             "-q",
-            "--tb=short",
+            "--tb=line",
             "-p",
             "no:cacheprovider",
             "tests/python/test_dm_control.py",

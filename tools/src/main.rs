@@ -47,6 +47,8 @@ enum Command {
     Eval(commands::eval::EvalCmd),
     /// Measure physics step, observation, label and control-tick times (prints figures).
     Bench(commands::bench::BenchCmd),
+    /// The procedural 21-category object benchmark: list, show, manifest.
+    Objects(commands::objects::ObjectsCmd),
 }
 
 fn main() -> Result<()> {
@@ -64,5 +66,6 @@ fn main() -> Result<()> {
         Command::Run(c) => c.run(),
         Command::Eval(c) => c.run(),
         Command::Bench(c) => c.run(),
+        Command::Objects(c) => c.run(),
     }
 }

@@ -133,6 +133,9 @@ pub enum ObjectConfig {
 pub struct BenchmarkObjectConfig {
     /// Instance id, e.g. `microwave-0007`.
     pub id: String,
+    /// Place it elsewhere than its category's default (handle position and yaw).
+    #[serde(default)]
+    pub placement: Option<flowbot_objects::benchmark::Placement>,
 }
 
 impl SceneConfig {
@@ -142,7 +145,10 @@ impl SceneConfig {
         let inst = flowbot_objects::benchmark::instance(id)
             .map_err(|e| TwinError::config("object.id", id, e.to_string()))?;
         let mut cfg = SceneConfig {
-            object: ObjectConfig::Benchmark(BenchmarkObjectConfig { id: id.into() }),
+            object: ObjectConfig::Benchmark(BenchmarkObjectConfig {
+                id: id.into(),
+                placement: None,
+            }),
             ..SceneConfig::default()
         };
         cfg.task.part = inst.entry.part;

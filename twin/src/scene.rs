@@ -186,8 +186,9 @@ pub fn assemble(cfg: &SceneConfig) -> Result<AssembledScene> {
         ObjectConfig::Mjcf(m) => load_mjcf_object(m)?,
         ObjectConfig::Urdf(u) => (load_urdf_object(u)?, String::new()),
         ObjectConfig::Benchmark(b) => (
-            flowbot_objects::benchmark::build(&b.id)
-                .map_err(|e| TwinError::config("object.id", &b.id, e.to_string()))?,
+            flowbot_objects::benchmark::instance_placed(&b.id, b.placement)
+                .map_err(|e| TwinError::config("object.id", &b.id, e.to_string()))?
+                .model,
             String::new(),
         ),
     };

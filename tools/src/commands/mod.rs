@@ -4,6 +4,7 @@ pub mod bench;
 pub mod config;
 pub mod episode_args;
 pub mod eval;
+pub mod objects;
 pub mod observe;
 pub mod run;
 pub mod scene;
