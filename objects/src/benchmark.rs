@@ -358,7 +358,7 @@ fn generate(category: Category, index: usize, placed: Option<Placement>) -> Inst
     let mut g: Generated = (category.generator())(&mut rng);
     // Parts that gravity would move stay where they are left (friction stay hinges, balanced
     // doors): otherwise a lid let go short of vertical falls shut.
-    hold_parts(&mut g.root, g.look.density_kg_m3);
+    hold_parts(&mut g.root, &g.look);
     let (target, yaw0) = match placed {
         Some(p) => (p.handle_m, p.yaw_rad),
         None => placement(g.motion),
@@ -406,15 +406,18 @@ fn generate(category: Category, index: usize, placed: Option<Placement>) -> Inst
     }
 }
 
-/// Hold factor of [`Body::hold_against_gravity`] for every movable part.
-pub const HOLD_FACTOR: f64 = 1.5;
+/// Share of a movable part's weight carried by its counterbalance
+/// ([`crate::builder::Body::hold_against_gravity`]).
+pub const COUNTERBALANCE: f64 = 0.9;
+/// Friction of a movable part's joint as a multiple of the gravity load its counterbalance leaves.
+pub const HOLD_FACTOR: f64 = 2.0;
 
-fn hold_parts(b: &mut crate::builder::Body, density: f64) {
+fn hold_parts(b: &mut crate::builder::Body, look: &crate::builder::Look) {
     if b.joint.is_some() {
-        b.hold_against_gravity(density, HOLD_FACTOR);
+        b.hold_against_gravity(look, COUNTERBALANCE, HOLD_FACTOR);
     }
     for c in &mut b.children {
-        hold_parts(c, density);
+        hold_parts(c, look);
     }
 }
 

@@ -8,6 +8,11 @@ use crate::model::{JointType, ObjectModel, PartSpec, Pose};
 /// A 3-vector [m].
 pub type V3 = [f64; 3];
 
+/// Impedance of the joints' friction-loss constraint: close to 1 so that a part held by friction
+/// does not creep (MuJoCo's default, 0.9, lets a light part held against a small load slide by
+/// millimetres per second).
+pub const FRICTION_SOLIMP: &str = "0.998 0.999 0.001";
+
 fn fmt3(v: V3) -> String {
     format!("{} {} {}", v[0], v[1], v[2])
 }
@@ -112,6 +117,8 @@ pub struct Body {
     pub geoms: Vec<Geom>,
     /// Child bodies.
     pub children: Vec<Body>,
+    /// Fraction of the body's weight carried by a counterbalance (MuJoCo `gravcomp`).
+    pub gravcomp: f64,
 }
 
 impl Body {
@@ -123,6 +130,7 @@ impl Body {
             joint: None,
             geoms: Vec::new(),
             children: Vec::new(),
+            gravcomp: 0.0,
         }
     }
 
@@ -213,15 +221,15 @@ impl Body {
     }
 
     /// Mass [kg] and centre of mass (own frame) [m] of this body's subtree at joint value 0, with
-    /// `density` for structure and fronts and 2,700 kg/m³ for handles.
-    pub fn mass_properties(&self, density: f64) -> (f64, V3) {
+    /// the look's densities (2,700 kg/m³ for handles).
+    pub fn mass_properties(&self, look: &Look) -> (f64, V3) {
         let mut m = 0.0;
         let mut c = [0.0; 3];
         for g in &self.geoms {
-            let rho = if g.class == Class::Handle {
-                2700.0
-            } else {
-                density
+            let rho = match g.class {
+                Class::Handle => 2700.0,
+                Class::Front => look.front_density_kg_m3,
+                Class::Body => look.density_kg_m3,
             };
             let (v, p) = match &g.shape {
                 Shape::Box { pos, half } => (8.0 * half[0] * half[1] * half[2], *pos),
@@ -242,7 +250,7 @@ impl Body {
             }
         }
         for ch in &self.children {
-            let (mc, cc) = ch.mass_properties(density);
+            let (mc, cc) = ch.mass_properties(look);
             m += mc;
             for k in 0..3 {
                 c[k] += mc * (cc[k] + ch.pos[k]);
@@ -254,16 +262,17 @@ impl Body {
         (m, c)
     }
 
-    /// Raise the joint's friction loss to `factor` × the largest gravity load on it (torque of a
-    /// hinge whose axis is not vertical, weight on a slide that is not horizontal), so the part
-    /// stays where it is left, like a friction stay hinge or a counterbalanced door.
-    pub fn hold_against_gravity(&mut self, density: f64, factor: f64) {
-        let (m, c) = self.mass_properties(density);
+    /// Counterbalance a part that gravity would move (a hinge whose axis is not vertical, a slide
+    /// that is not horizontal): `balance` of its weight is carried (MuJoCo `gravcomp`, like the
+    /// springs of an oven door or a stay hinge) and the joint's friction loss is raised to
+    /// `factor` × the largest remaining gravity load, so the part stays where it is left.
+    pub fn hold_against_gravity(&mut self, look: &Look, balance: f64, factor: f64) {
+        let (m, c) = self.mass_properties(look);
         let Some(j) = &mut self.joint else { return };
         let a = j.axis;
         let load = match j.kind {
-            // Largest torque over the motion: weight × distance of the COM from the axis,
-            // projected on the plane the gravity torque acts in (|a × ẑ|).
+            // Largest torque over the motion: weight × distance of the COM from the axis, times
+            // the share of gravity that acts about the axis (|a × ẑ|).
             JointType::Revolute => {
                 let horiz = (a[0] * a[0] + a[1] * a[1]).sqrt();
                 let dot = c[0] * a[0] + c[1] * a[1] + c[2] * a[2];
@@ -273,7 +282,18 @@ impl Body {
             }
             JointType::Prismatic => m * 9.81 * a[2].abs(),
         };
-        j.frictionloss = j.frictionloss.max(factor * load);
+        if load < 1e-9 {
+            return;
+        }
+        j.frictionloss = j.frictionloss.max(factor * (1.0 - balance) * load);
+        // The counterbalance acts on the whole moving subtree.
+        fn set(b: &mut Body, g: f64) {
+            b.gravcomp = g;
+            for c in &mut b.children {
+                set(c, g);
+            }
+        }
+        set(self, balance);
     }
 
     /// Add a child body.
@@ -297,8 +317,13 @@ impl Body {
             format!("{prefix}/{}", self.name)
         };
         if !root {
+            let gc = if self.gravcomp > 0.0 {
+                format!(" gravcomp=\"{}\"", self.gravcomp)
+            } else {
+                String::new()
+            };
             x.push_str(&format!(
-                "{pad}<body name=\"{name}\" pos=\"{}\">\n",
+                "{pad}<body name=\"{name}\" pos=\"{}\"{gc}>\n",
                 fmt3(self.pos)
             ));
         }
@@ -308,7 +333,7 @@ impl Body {
                 JointType::Prismatic => "slide",
             };
             x.push_str(&format!(
-                "{pad}  <joint name=\"{prefix}/{}\" type=\"{t}\" axis=\"{}\" range=\"{} {}\" damping=\"{}\" frictionloss=\"{}\"/>\n",
+                "{pad}  <joint name=\"{prefix}/{}\" type=\"{t}\" axis=\"{}\" range=\"{} {}\" damping=\"{}\" frictionloss=\"{}\" solimpfriction=\"{FRICTION_SOLIMP}\"/>\n",
                 j.name,
                 fmt3(j.axis),
                 j.range.0,
@@ -372,6 +397,9 @@ pub struct PartDecl {
 pub struct Look {
     /// Density of the structure [kg/m³].
     pub density_kg_m3: f64,
+    /// Effective density of the moving panels [kg/m³] (hollow or framed panels weigh much less
+    /// than solid ones of the same outer size).
+    pub front_density_kg_m3: f64,
     /// RGBA of the structure.
     pub body_rgba: [f64; 4],
     /// RGBA of the moving panels.
@@ -382,6 +410,7 @@ impl Default for Look {
     fn default() -> Self {
         Look {
             density_kg_m3: 600.0,
+            front_density_kg_m3: 400.0,
             body_rgba: [0.78, 0.66, 0.5, 1.0],
             front_rgba: [0.86, 0.8, 0.7, 1.0],
         }
@@ -469,10 +498,11 @@ pub fn finish(
     }
     let rgba = |c: [f64; 4]| format!("{} {} {} {}", c[0], c[1], c[2], c[3]);
     let default_xml = format!(
-        "<default class=\"{n}/obj\">\n  <geom contype=\"1\" conaffinity=\"3\" density=\"{}\" rgba=\"{}\" friction=\"0.8 0.005 0.0001\"/>\n  <default class=\"{n}/front\"><geom rgba=\"{}\"/></default>\n  <default class=\"{n}/handle\"><geom rgba=\"0.6 0.6 0.62 1\" density=\"2700\"/></default>\n</default>\n",
+        "<default class=\"{n}/obj\">\n  <geom contype=\"1\" conaffinity=\"3\" density=\"{}\" rgba=\"{}\" friction=\"0.8 0.005 0.0001\"/>\n  <default class=\"{n}/front\"><geom rgba=\"{}\" density=\"{}\"/></default>\n  <default class=\"{n}/handle\"><geom rgba=\"0.6 0.6 0.62 1\" density=\"2700\"/></default>\n</default>\n",
         look.density_kg_m3,
         rgba(look.body_rgba),
-        rgba(look.front_rgba)
+        rgba(look.front_rgba),
+        look.front_density_kg_m3
     );
     ObjectModel {
         name: n.into(),

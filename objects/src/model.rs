@@ -84,7 +84,12 @@ impl ObjectModel {
 impl ObjectModel {
     /// A standalone MJCF document holding only this object (no robot, no floor): for viewers,
     /// `dm_control.mjcf`, and MuJoCo's `simulate`.
+    ///
+    /// Names are written without the `{name}/` prefix that the twin's scenes use (dm_control
+    /// reserves `/` for its namespaces and adds `{name}/` back when the model is attached).
     pub fn to_mjcf(&self) -> String {
+        let prefix = format!("\"{}/", self.name);
+        let local = |xml: &str| xml.replace(&prefix, "\"");
         let mut x = String::new();
         x += &format!("<mujoco model=\"{}\">\n", self.name);
         x += "  <compiler angle=\"radian\" autolimits=\"true\"/>\n";
@@ -95,10 +100,10 @@ impl ObjectModel {
                 format!("  <{tag}>\n{body}  </{tag}>\n")
             }
         };
-        x += &section("default", &self.default_xml);
-        x += &section("asset", &self.asset_xml);
-        x += &section("worldbody", &self.worldbody_xml);
-        x += &section("contact", &self.contact_xml);
+        x += &section("default", &local(&self.default_xml));
+        x += &section("asset", &local(&self.asset_xml));
+        x += &section("worldbody", &local(&self.worldbody_xml));
+        x += &section("contact", &local(&self.contact_xml));
         x += "</mujoco>\n";
         x
     }

@@ -40,6 +40,7 @@ pub fn generate(r: &mut Rng) -> Generated {
         motion: Motion::Lid,
         look: Look {
             density_kg_m3: 700.0,
+            front_density_kg_m3: 400.0,
             body_rgba: colours::WOOD,
             front_rgba: colours::WOOD,
         },

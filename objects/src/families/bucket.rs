@@ -88,6 +88,7 @@ pub fn generate(r: &mut Rng) -> Generated {
         motion: Motion::Lid,
         look: Look {
             density_kg_m3: 900.0,
+            front_density_kg_m3: 400.0,
             body_rgba: colours::PLASTIC,
             front_rgba: colours::STEEL,
         },

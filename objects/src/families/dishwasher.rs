@@ -43,6 +43,7 @@ pub fn generate(r: &mut Rng) -> Generated {
         motion: Motion::DropDown,
         look: Look {
             density_kg_m3: 300.0,
+            front_density_kg_m3: 400.0,
             body_rgba: colours::STEEL,
             front_rgba: colours::STEEL,
         },

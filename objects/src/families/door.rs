@@ -1,5 +1,6 @@
 //! Room door in its frame: leaf 600–800 mm wide and 1.9–2.0 m high (interior door leaves are
-//! typically 610–860 mm by 1.98–2.03 m), hinged on the left, lever-height handle at about 1.0 m.
+//! typically 610–860 mm by 1.98–2.03 m), hinged on the left, lever-height handle at about 1.0 m;
+//! opened to 46–53° (the robot's pedestal stands in the way of a wider swing).
 
 use super::parts::{Dyn, Handle, vertical_door};
 use super::{Generated, Motion, Rng, colours};
@@ -54,7 +55,9 @@ pub fn generate(r: &mut Rng) -> Generated {
         handle_z,
         Handle::draw(r, 0.12, 0.16),
         r.p("door_range_rad", 1.6, 1.9),
-        r.p("goal_rad", 1.2, 1.4),
+        // Beyond about 57° the leaf's bottom edge meets the robot's pedestal feet in this
+        // placement: the goal stays short of that.
+        r.p("goal_rad", 0.80, 0.92),
         Dyn {
             damping: r.u(0.5, 1.5),
             frictionloss: r.u(0.2, 0.6),
@@ -70,6 +73,7 @@ pub fn generate(r: &mut Rng) -> Generated {
         motion: Motion::VerticalDoor,
         look: Look {
             density_kg_m3: 350.0,
+            front_density_kg_m3: 400.0,
             body_rgba: colours::WOOD,
             front_rgba: colours::FRONT,
         },

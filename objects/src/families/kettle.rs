@@ -58,6 +58,7 @@ pub fn generate(r: &mut Rng) -> Generated {
         motion: Motion::Lid,
         look: Look {
             density_kg_m3: 800.0,
+            front_density_kg_m3: 400.0,
             body_rgba: colours::STEEL,
             front_rgba: colours::PLASTIC,
         },

@@ -50,6 +50,7 @@ pub fn generate(r: &mut Rng) -> Generated {
         motion: Motion::Lift,
         look: Look {
             density_kg_m3: 1500.0,
+            front_density_kg_m3: 400.0,
             body_rgba: colours::STEEL,
             front_rgba: colours::STEEL,
         },

@@ -42,6 +42,7 @@ pub fn generate(r: &mut Rng) -> Generated {
         motion: Motion::Lid,
         look: Look {
             density_kg_m3: 1200.0,
+            front_density_kg_m3: 400.0,
             body_rgba: colours::STEEL,
             front_rgba: colours::PLASTIC,
         },

@@ -54,6 +54,7 @@ pub fn generate(r: &mut Rng) -> Generated {
         motion: Motion::VerticalDoor,
         look: Look {
             density_kg_m3: 300.0,
+            front_density_kg_m3: 400.0,
             body_rgba: colours::ENAMEL,
             front_rgba: colours::ENAMEL,
         },

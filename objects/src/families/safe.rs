@@ -48,6 +48,7 @@ pub fn generate(r: &mut Rng) -> Generated {
         motion: Motion::VerticalDoor,
         look: Look {
             density_kg_m3: 2000.0,
+            front_density_kg_m3: 400.0,
             body_rgba: colours::PLASTIC,
             front_rgba: colours::STEEL,
         },

@@ -57,6 +57,7 @@ pub fn generate(r: &mut Rng) -> Generated {
         motion: Motion::Lever,
         look: Look {
             density_kg_m3: 900.0,
+            front_density_kg_m3: 400.0,
             body_rgba: colours::ENAMEL,
             front_rgba: colours::PLASTIC,
         },

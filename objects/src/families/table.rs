@@ -81,6 +81,7 @@ pub fn generate(r: &mut Rng) -> Generated {
         motion: Motion::Drawer,
         look: Look {
             density_kg_m3: 600.0,
+            front_density_kg_m3: 400.0,
             body_rgba: colours::WOOD,
             front_rgba: colours::FRONT,
         },

@@ -56,6 +56,7 @@ pub fn generate(r: &mut Rng) -> Generated {
         motion: Motion::Lid,
         look: Look {
             density_kg_m3: 1500.0,
+            front_density_kg_m3: 400.0,
             body_rgba: colours::ENAMEL,
             front_rgba: colours::ENAMEL,
         },
