@@ -295,9 +295,10 @@ pub fn placement(motion: Motion) -> ([f64; 3], f64) {
         Motion::Drawer => ([0.79, -0.45, 1.15], -0.6),
         Motion::Slide => ([0.80, -0.42, 1.05], -0.6),
         Motion::DropDown => ([0.86, -0.40, 1.10], -0.6),
-        Motion::Lid => ([0.72, -0.40, 0.85], -0.6),
+        Motion::Lid => ([0.67, -0.37, 0.85], -0.45),
         Motion::Lever => ([0.80, -0.40, 0.95], -0.6),
-        Motion::Lift => ([0.72, -0.40, 0.90], -0.6),
+        Motion::Lift => ([0.72, -0.40, 0.75], -0.6),
+        Motion::Bail => ([0.72, -0.40, 0.85], -0.6),
     }
 }
 
@@ -359,6 +360,16 @@ fn generate(category: Category, index: usize, placed: Option<Placement>) -> Inst
     // Parts that gravity would move stay where they are left (friction stay hinges, balanced
     // doors): otherwise a lid let go short of vertical falls shut.
     hold_parts(&mut g.root, &g.look);
+    // "Open" is the joint's stop, as in the paper (fully open = the end of the joint range): the
+    // range is cut to [closed, open], so a part cannot be opened past its goal.
+    for p in &g.parts {
+        set_range(
+            &mut g.root,
+            &p.joint,
+            p.closed.min(p.open),
+            p.closed.max(p.open),
+        );
+    }
     let (target, yaw0) = match placed {
         Some(p) => (p.handle_m, p.yaw_rad),
         None => placement(g.motion),
@@ -411,6 +422,17 @@ fn generate(category: Category, index: usize, placed: Option<Placement>) -> Inst
 pub const COUNTERBALANCE: f64 = 0.9;
 /// Friction of a movable part's joint as a multiple of the gravity load its counterbalance leaves.
 pub const HOLD_FACTOR: f64 = 2.0;
+
+fn set_range(b: &mut crate::builder::Body, joint: &str, lo: f64, hi: f64) {
+    if let Some(j) = &mut b.joint
+        && j.name == joint
+    {
+        j.range = (lo, hi);
+    }
+    for c in &mut b.children {
+        set_range(c, joint, lo, hi);
+    }
+}
 
 fn hold_parts(b: &mut crate::builder::Body, look: &crate::builder::Look) {
     if b.joint.is_some() {
@@ -482,6 +504,42 @@ mod tests {
             let b = instance(&id).unwrap();
             assert_eq!(a.model, b.model, "{id}");
             assert_eq!(a.params, b.params, "{id}");
+        }
+    }
+
+    #[test]
+    fn when_an_instance_is_built_expect_its_goal_at_the_joint_stop() {
+        for c in Category::ALL {
+            for i in [0, c.count() - 1] {
+                let inst = generate(c, i, None);
+                let e = &inst.entry;
+                let needle = format!("name=\"{}\"", e.joint);
+                let line = inst
+                    .model
+                    .worldbody_xml
+                    .lines()
+                    .find(|l| l.contains(&needle))
+                    .unwrap_or_else(|| panic!("{}: joint {} not in the MJCF", e.id, e.joint));
+                let range = line
+                    .split("range=\"")
+                    .nth(1)
+                    .unwrap()
+                    .split('"')
+                    .next()
+                    .unwrap();
+                let r: Vec<f64> = range.split(' ').map(|v| v.parse().unwrap()).collect();
+                assert_eq!(
+                    r,
+                    vec![e.closed.min(e.open), e.closed.max(e.open)],
+                    "{}",
+                    e.id
+                );
+                assert!(
+                    (e.open - e.closed).abs() > 0.05,
+                    "{}: goal too close to the start",
+                    e.id
+                );
+            }
         }
     }
 

@@ -58,6 +58,45 @@ fn when_observations_are_dropped_expect_perception_failed() {
 }
 
 #[test]
+fn when_the_part_is_hidden_before_the_grasp_expect_perception_failed() {
+    let ep = EpisodeConfig {
+        faults: FaultInjection {
+            hide_part_after_s: Some(0.0),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    expect_reflex(&drawer_with(ep, |_| {}), "perception_failed");
+}
+
+#[test]
+fn when_the_part_is_hidden_after_the_first_estimate_expect_the_last_estimate_reused() {
+    // The first articulation estimate is made at about 4.6 s; afterwards the camera sees nothing
+    // of the drawer: the replans keep its last estimate and the drawer still opens.
+    let ep = EpisodeConfig {
+        faults: FaultInjection {
+            hide_part_after_s: Some(5.0),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let r = drawer_with(ep, |_| {});
+    assert!(r.fault.is_none(), "fault {:?}", r.fault.map(|f| f.detail));
+    assert!(r.replans.len() >= 3, "{} replans", r.replans.len());
+    let estimates: Vec<_> = r.replans.iter().filter_map(|p| p.estimate).collect();
+    assert!(estimates.len() >= 2);
+    assert!(
+        estimates.windows(2).skip(1).all(|w| w[0].axis == w[1].axis),
+        "replans after the part was hidden must reuse the last estimate"
+    );
+    assert!(
+        r.metrics.success,
+        "normalized distance {}",
+        r.metrics.normalized_distance
+    );
+}
+
+#[test]
 fn when_the_grasp_slips_while_articulating_expect_grasp_lost() {
     // The drawer's articulation starts at about 4.5 s.
     let ep = EpisodeConfig {

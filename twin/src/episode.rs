@@ -248,7 +248,15 @@ pub fn run_episode(
                     let obs = if dropped {
                         None
                     } else {
-                        Some(twin.observe_with(&rays)?)
+                        let mut o = twin.observe_with(&rays)?;
+                        if ep
+                            .faults
+                            .hide_part_after_s
+                            .is_some_and(|t| state.time_s >= t)
+                        {
+                            o.mask.iter_mut().for_each(|m| *m = false);
+                        }
+                        Some(o)
                     };
                     observe_wall += t_obs.elapsed().as_secs_f64();
                     waiting = Some((obs, state.time_s + ep.perception_latency_s));

@@ -110,6 +110,9 @@ pub struct FaultInjection {
     pub gripper_slip_after_s: Option<f64>,
     /// From this simulated time on, the target part's joint is locked (huge friction) [s].
     pub lock_part_after_s: Option<f64>,
+    /// From this simulated time on, observations carry no point of the target part (as if
+    /// something hid it from the camera) [s].
+    pub hide_part_after_s: Option<f64>,
 }
 
 fn lookup(

@@ -9,7 +9,9 @@
 use nalgebra::{Isometry3, Matrix6xX, SMatrix, SVector, Translation3, UnitQuaternion, Vector3};
 use serde::Serialize;
 
-use crate::articulation::{ArticulationEstimate, ArticulationType, InferenceMode, infer};
+use crate::articulation::{
+    ArticulationEstimate, ArticulationType, InferenceError, InferenceMode, infer,
+};
 use crate::ik::{DOF, IkSolver, pose_error};
 use crate::motion::{Track, append_cartesian_path, append_joint_motion, line_path};
 use crate::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
@@ -807,10 +809,18 @@ impl Controller {
         // A round handle bar can be gripped from any direction around its axis: for revolute
         // parts, whose grasp turns with the part, try a few yaws about the bar so the turn stays
         // within reach (prismatic parts and edges: only the normal approach).
+        // A handle on a horizontal surface (a lid) is also tried from the side, up to 1.5 rad
+        // off the vertical approach: lifted from above, the wrist would have to follow the
+        // handle up and over the hinge.
+        let lid_like = grasp.approach.z.abs() > 0.7;
         let yaws: &[f64] = if grasp.feature == crate::planning::contact::GraspFeature::Handle
             && kind == ArticulationType::Revolute
         {
-            &[0.0, 0.3, -0.3, 0.6, -0.6]
+            if lid_like {
+                &[0.0, 0.3, -0.3, 0.6, -0.6, 0.9, -0.9, 1.2, -1.2, 1.5, -1.5]
+            } else {
+                &[0.0, 0.3, -0.3, 0.6, -0.6]
+            }
         } else {
             &[0.0]
         };
@@ -981,6 +991,15 @@ impl Controller {
             let n = if i == 0 { 1 } else { SUBSTEPS };
             for k in 1..=n {
                 let target = from.lerp_slerp(&to, k as f64 / n as f64);
+                // The same posture pull per metre of path as execution (motion::sample_path_once).
+                let ds = crate::motion::pose_distance(
+                    &from.lerp_slerp(&to, (k - 1) as f64 / n as f64),
+                    &target,
+                    self.cfg.path.rotation_weight_m_per_rad,
+                );
+                if self.ik.null_space_step(&mut q, ds).is_err() {
+                    return i;
+                }
                 let mut ok = false;
                 for _ in 0..100 {
                     match self.ik.track_step(&target, &mut q) {
@@ -1075,6 +1094,17 @@ impl Controller {
                     &icfg,
                 ) {
                     Ok(e) => e,
+                    // The arm holding the part can hide it from the camera: with too few masked
+                    // points keep following the last estimate (open loop for this segment).
+                    Err(InferenceError::TooFewPoints { .. })
+                        if self.replans.iter().rev().find_map(|r| r.estimate).is_some() =>
+                    {
+                        self.replans
+                            .iter()
+                            .rev()
+                            .find_map(|r| r.estimate)
+                            .expect("checked")
+                    }
                     Err(e) => {
                         let r = Reflex::PerceptionFailed { code: 2 };
                         self.fault_now(r, now, e.to_string());

@@ -85,7 +85,7 @@ pub fn generate(r: &mut Rng) -> Generated {
         }],
         target: "bail".into(),
         handle,
-        motion: Motion::Lid,
+        motion: Motion::Bail,
         look: Look {
             density_kg_m3: 900.0,
             front_density_kg_m3: 400.0,

@@ -49,6 +49,8 @@ pub enum Motion {
     Slide,
     /// Lid lifted straight up.
     Lift,
+    /// Bucket bail raised from lying to upright.
+    Bail,
 }
 
 /// Seeded draws that record every parameter they produce.
