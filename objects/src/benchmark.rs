@@ -294,11 +294,21 @@ pub fn placement(motion: Motion) -> ([f64; 3], f64) {
         Motion::VerticalDoor => ([0.92, -0.26, 1.00], -0.6),
         Motion::Drawer => ([0.79, -0.45, 1.15], -0.6),
         Motion::Slide => ([0.80, -0.42, 1.05], -0.6),
-        Motion::DropDown => ([0.86, -0.40, 1.10], -0.6),
+        Motion::DropDown => ([0.86, -0.40, 1.20], -0.3),
         Motion::Lid => ([0.67, -0.37, 0.85], -0.45),
         Motion::Lever => ([0.80, -0.40, 0.95], -0.6),
         Motion::Lift => ([0.72, -0.40, 0.75], -0.6),
         Motion::Bail => ([0.72, -0.40, 0.85], -0.6),
+    }
+}
+
+/// [`placement`] with the per-category exceptions found by
+/// `cargo run --release -p flowbot-tools --example category_placement`: the room door's wide leaf
+/// needs the object turned further (yaw −0.9 rad) so that its sweep clears the robot's pedestal.
+pub fn category_placement(category: Category, motion: Motion) -> ([f64; 3], f64) {
+    match category {
+        Category::Door => ([0.92, -0.26, 1.00], -0.9),
+        _ => placement(motion),
     }
 }
 
@@ -372,7 +382,7 @@ fn generate(category: Category, index: usize, placed: Option<Placement>) -> Inst
     }
     let (target, yaw0) = match placed {
         Some(p) => (p.handle_m, p.yaw_rad),
-        None => placement(g.motion),
+        None => category_placement(category, g.motion),
     };
     // Jitter: ±3 cm in x and y, ±2 cm in height, ±0.06 rad of yaw.
     let jx = rng.p("place_dx_m", -0.03, 0.03);

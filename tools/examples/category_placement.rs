@@ -5,7 +5,7 @@
 //! `cargo run --release -p flowbot-tools --example category_placement -- box 6`
 
 use flowbot_controller::runtime::ControllerConfig;
-use flowbot_objects::benchmark::{Category, Placement, placement};
+use flowbot_objects::benchmark::{Category, Placement, category_placement};
 use flowbot_objects::families::Motion;
 use flowbot_twin::SceneConfig;
 use flowbot_twin::config::ObjectConfig;
@@ -19,7 +19,7 @@ fn main() -> anyhow::Result<()> {
     let n: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(6);
     let ids: Vec<String> = (0..n).map(|i| format!("{}-{i:04}", cat.name())).collect();
     let motion = flowbot_objects::benchmark::instance(&ids[0])?.entry.motion;
-    let (base, yaw0) = placement(motion);
+    let (base, yaw0) = category_placement(cat, motion);
     let dirs = [
         (-0.12, 0.0),
         (-0.06, 0.0),

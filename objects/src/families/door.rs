@@ -73,7 +73,8 @@ pub fn generate(r: &mut Rng) -> Generated {
         motion: Motion::VerticalDoor,
         look: Look {
             density_kg_m3: 350.0,
-            front_density_kg_m3: 400.0,
+            // Hollow-core leaf: 10–15 kg for this size.
+            front_density_kg_m3: 250.0,
             body_rgba: colours::WOOD,
             front_rgba: colours::FRONT,
         },
