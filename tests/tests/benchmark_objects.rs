@@ -5,6 +5,7 @@
 //! `FLOWBOT_OBJECT_CASES` sets the instances per category (default 4; every instance with
 //! `FLOWBOT_OBJECT_CASES=all`).
 
+use flowbot_controller::JointCommand;
 use flowbot_objects::JointType;
 use flowbot_objects::benchmark::{Category, instance};
 use flowbot_twin::{SceneConfig, Twin};
@@ -89,7 +90,12 @@ fn when_instances_are_generated_expect_them_to_compile_rest_travel_and_be_seen()
                     twin.parts()[j].name
                 );
             }
-            // Travels: pushed open it reaches the goal; pushed closed it returns.
+            // Travels: pushed open it reaches the goal; pushed closed it returns. The arm turns
+            // away first (the part's sweep is the object's property, not the arm's pose).
+            let mut q = twin.arm_qpos();
+            q[0] = (q[0] + 1.6).min(3.0);
+            twin.set_arm_qpos(&q).unwrap();
+            twin.set_command(&JointCommand::hold(q, 0.02)).unwrap();
             let frac = push(&mut twin, k, true, 4.0);
             assert!(
                 frac >= 0.98,
