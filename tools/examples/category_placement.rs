@@ -2,7 +2,7 @@
 //! N instances for a grid of handle positions (distance from the robot along the default line,
 //! sideways offset, height) and yaws, and prints the success count of each placement.
 //!
-//! `cargo run --release -p flowbot-tools --example category_placement -- box 6`
+//! `cargo run --release -p flowbot-tools --example category_placement -- box 6 [wide]`
 
 use flowbot_controller::runtime::ControllerConfig;
 use flowbot_objects::benchmark::{Category, Placement, category_placement};
@@ -33,12 +33,20 @@ fn main() -> anyhow::Result<()> {
     } else {
         vec![-0.1, 0.0, 0.1]
     };
-    let yaws = [yaw0 - 0.3, yaw0, yaw0 + 0.3];
+    // A third argument `wide` scans yaws ±1.2 rad around the default instead of ±0.3.
+    let yaws: Vec<f64> = if args.get(3).map(String::as_str) == Some("wide") {
+        [-1.2, -0.6, 0.0, 0.6, 1.2]
+            .iter()
+            .map(|d| yaw0 + d)
+            .collect()
+    } else {
+        vec![yaw0 - 0.3, yaw0, yaw0 + 0.3]
+    };
     let mut grid = Vec::new();
     for (dr, ds) in dirs {
         for dz in &dzs {
-            for yaw in yaws {
-                grid.push((dr, ds, *dz, yaw));
+            for yaw in &yaws {
+                grid.push((dr, ds, *dz, *yaw));
             }
         }
     }
