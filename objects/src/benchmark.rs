@@ -304,10 +304,11 @@ pub fn placement(motion: Motion) -> ([f64; 3], f64) {
 
 /// [`placement`] with the per-category exceptions found by
 /// `cargo run --release -p flowbot-tools --example category_placement`: the room door's wide leaf
-/// needs the object turned further (yaw −0.9 rad) so that its sweep clears the robot's pedestal.
+/// and the refrigerator's tall door need the object turned further (yaw −0.9 rad) so that their
+/// sweep clears the robot's pedestal.
 pub fn category_placement(category: Category, motion: Motion) -> ([f64; 3], f64) {
     match category {
-        Category::Door => ([0.92, -0.26, 1.00], -0.9),
+        Category::Door | Category::Refrigerator => ([0.92, -0.26, 1.00], -0.9),
         _ => placement(motion),
     }
 }

@@ -1,6 +1,6 @@
 //! Storage furniture: a cabinet on a plinth with one to three drawers stacked at the top and a
 //! door below (kitchen base units are 850 mm high and 300–900 mm wide; EN 1116 coordinating
-//! sizes). The target is one of its parts, drawn per instance.
+//! sizes) on a 80–150 mm plinth. The target is one of its parts, drawn per instance.
 
 use super::parts::{Dyn, Handle, carcass, drawer, vertical_door};
 use super::{Generated, Motion, Rng, colours};
@@ -11,7 +11,9 @@ pub fn generate(r: &mut Rng) -> Generated {
     let w = r.p("width_m", 0.50, 0.65);
     let d = r.p("depth_m", 0.40, 0.50);
     let h = r.p("height_m", 0.75, 0.90);
-    let plinth = r.p("plinth_m", 0.35, 0.45);
+    // A low plinth: the placement stand raises the target handle to the arm, and a tall unit on a
+    // high plinth would put its top drawer out of reach.
+    let plinth = r.p("plinth_m", 0.08, 0.15);
     let n_drawers = r.int("drawers", 1, 3);
     let drawer_h = r.p("drawer_height_m", 0.12, 0.16);
     let t = 0.018;
