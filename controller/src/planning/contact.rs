@@ -120,7 +120,7 @@ pub fn select_contact(
         return Err(ContactError::TooFewPoints(idx.len()));
     }
     let pts: Vec<Vector3<f64>> = idx.iter().map(|&i| Vector3::from(points[i])).collect();
-    let (c, vecs, vals) = pca(&pts);
+    let (c, vecs, vals) = plane_fit(&pts);
     let order = {
         let mut o = [0usize, 1, 2];
         o.sort_by(|a, b| vals[*a].total_cmp(&vals[*b]));
@@ -218,6 +218,36 @@ pub fn select_contact(
         feature,
         index: idx[cands[0]],
     })
+}
+
+/// The part's plane: PCA of all points, then PCA again of the points within
+/// `PLANE_INLIER_M` (5 cm, more than a handle's stand-off) of that first plane (median height), so
+/// that a few points seen through a gap far behind the panel do not tilt it.
+fn plane_fit(pts: &[Vector3<f64>]) -> (Vector3<f64>, Matrix3<f64>, Vector3<f64>) {
+    const PLANE_INLIER_M: f64 = 0.05;
+    let (c, vecs, vals) = pca(pts);
+    let k = (0..3)
+        .min_by(|a, b| vals[*a].total_cmp(&vals[*b]))
+        .unwrap_or(0);
+    let n: Vector3<f64> = vecs.column(k).into();
+    let mut h: Vec<f64> = pts.iter().map(|p| (p - c).dot(&n)).collect();
+    let mut sorted = h.clone();
+    sorted.sort_by(|a, b| a.total_cmp(b));
+    let med = sorted[sorted.len() / 2];
+    for v in &mut h {
+        *v -= med;
+    }
+    let inliers: Vec<Vector3<f64>> = pts
+        .iter()
+        .zip(&h)
+        .filter(|(_, v)| v.abs() < PLANE_INLIER_M)
+        .map(|(p, _)| *p)
+        .collect();
+    if inliers.len() >= 10 && inliers.len() < pts.len() {
+        pca(&inliers)
+    } else {
+        (c, vecs, vals)
+    }
 }
 
 /// Unit surface normal at point `i` from its 40 nearest masked neighbours (PCA; wide enough that a
