@@ -185,7 +185,18 @@ pub fn select_contact(
     let approach = -normal;
     // Jaws close across the handle bar: the bar runs along the handle points' main direction.
     let bar_dir = if feature == GraspFeature::Handle && cands.len() >= 3 {
-        let hp: Vec<Vector3<f64>> = cands.iter().map(|&j| pts[j]).collect();
+        // The bar near the contact only: other raised features of the part (a dial, a second
+        // handle) would turn the principal direction.
+        let near_contact: Vec<Vector3<f64>> = cands
+            .iter()
+            .map(|&j| pts[j])
+            .filter(|p| (p - contact).norm() < BAR_FIT_RADIUS_M)
+            .collect();
+        let hp: Vec<Vector3<f64>> = if near_contact.len() >= 3 {
+            near_contact
+        } else {
+            cands.iter().map(|&j| pts[j]).collect()
+        };
         let (_, hv, hl) = pca(&hp);
         let big = (0..3).max_by(|a, b| hl[*a].total_cmp(&hl[*b])).unwrap_or(0);
         hv.column(big).into()
@@ -219,6 +230,9 @@ pub fn select_contact(
         index: idx[cands[0]],
     })
 }
+
+/// Handle points within this distance of the contact give the bar's direction [m].
+const BAR_FIT_RADIUS_M: f64 = 0.12;
 
 /// The part's plane: PCA of all points, then PCA again of the points within
 /// `PLANE_INLIER_M` (5 cm, more than a handle's stand-off) of that first plane (median height), so
