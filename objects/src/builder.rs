@@ -134,14 +134,19 @@ impl Body {
         }
     }
 
-    /// Add a box.
-    pub fn boxg(&mut self, name: &str, pos: V3, half: V3, class: Class) -> &mut Self {
+    /// Add a geom.
+    fn push(&mut self, name: &str, shape: Shape, class: Class) -> &mut Self {
         self.geoms.push(Geom {
             name: name.into(),
-            shape: Shape::Box { pos, half },
+            shape,
             class,
         });
         self
+    }
+
+    /// Add a box.
+    pub fn boxg(&mut self, name: &str, pos: V3, half: V3, class: Class) -> &mut Self {
+        self.push(name, Shape::Box { pos, half }, class)
     }
 
     /// Add a box spanning the corners `lo` and `hi`.
@@ -164,12 +169,7 @@ impl Body {
         radius: f64,
         class: Class,
     ) -> &mut Self {
-        self.geoms.push(Geom {
-            name: name.into(),
-            shape: Shape::Capsule { from, to, radius },
-            class,
-        });
-        self
+        self.push(name, Shape::Capsule { from, to, radius }, class)
     }
 
     /// Add a cylinder.
@@ -181,12 +181,7 @@ impl Body {
         radius: f64,
         class: Class,
     ) -> &mut Self {
-        self.geoms.push(Geom {
-            name: name.into(),
-            shape: Shape::Cylinder { from, to, radius },
-            class,
-        });
-        self
+        self.push(name, Shape::Cylinder { from, to, radius }, class)
     }
 
     /// Add a bar handle: a capsule of `length` along the unit vector `along`, `standoff` out of the

@@ -77,6 +77,13 @@ fn joint(name: &str, kind: JointType, axis: V3, range: (f64, f64), d: Dyn) -> Jo
     }
 }
 
+/// A part's body at `pos` with its joint `{name}_joint` (range 0 … `upper`).
+fn jointed(name: &str, pos: V3, kind: JointType, axis: V3, upper: f64, d: Dyn) -> Body {
+    let mut b = Body::new(name, pos);
+    b.joint = Some(joint(&format!("{name}_joint"), kind, axis, (0.0, upper), d));
+    b
+}
+
 fn decl(name: &str, kind: JointType, open: f64) -> PartDecl {
     PartDecl {
         name: name.into(),
@@ -104,14 +111,7 @@ pub fn vertical_door(
     goal: f64,
     d: Dyn,
 ) -> Part {
-    let mut b = Body::new(name, hinge);
-    b.joint = Some(joint(
-        &format!("{name}_joint"),
-        JointType::Revolute,
-        [0.0, 0.0, 1.0],
-        (0.0, range),
-        d,
-    ));
+    let mut b = jointed(name, hinge, JointType::Revolute, [0.0, 0.0, 1.0], range, d);
     b.boxg(
         &format!("{name}_panel"),
         [-thick / 2.0, width / 2.0, height / 2.0],
@@ -155,14 +155,7 @@ pub fn dropdown_door(
     goal: f64,
     d: Dyn,
 ) -> Part {
-    let mut b = Body::new(name, hinge);
-    b.joint = Some(joint(
-        &format!("{name}_joint"),
-        JointType::Revolute,
-        [0.0, -1.0, 0.0],
-        (0.0, range),
-        d,
-    ));
+    let mut b = jointed(name, hinge, JointType::Revolute, [0.0, -1.0, 0.0], range, d);
     b.boxg(
         &format!("{name}_panel"),
         [-thick / 2.0, 0.0, height / 2.0],
@@ -205,14 +198,7 @@ pub fn lid(
     goal: f64,
     d: Dyn,
 ) -> Part {
-    let mut b = Body::new(name, hinge);
-    b.joint = Some(joint(
-        &format!("{name}_joint"),
-        JointType::Revolute,
-        [0.0, 1.0, 0.0],
-        (0.0, range),
-        d,
-    ));
+    let mut b = jointed(name, hinge, JointType::Revolute, [0.0, 1.0, 0.0], range, d);
     b.boxg(
         &format!("{name}_panel"),
         [-depth / 2.0, 0.0, thick / 2.0],
@@ -253,14 +239,7 @@ pub fn lever(
     goal: f64,
     d: Dyn,
 ) -> Part {
-    let mut b = Body::new(name, hinge);
-    b.joint = Some(joint(
-        &format!("{name}_joint"),
-        JointType::Revolute,
-        [0.0, 1.0, 0.0],
-        (0.0, range),
-        d,
-    ));
+    let mut b = jointed(name, hinge, JointType::Revolute, [0.0, 1.0, 0.0], range, d);
     b.boxg(
         &format!("{name}_arm"),
         [-thick / 2.0, 0.0, -length / 2.0],
@@ -311,14 +290,14 @@ pub fn drawer(
 ) -> Part {
     let (bx, by, bz) = (box_size[0], box_size[1], box_size[2]);
     let centre = [front[0] + bx / 2.0, front[1], front[2] + bz / 2.0];
-    let mut b = Body::new(name, centre);
-    b.joint = Some(joint(
-        &format!("{name}_joint"),
+    let mut b = jointed(
+        name,
+        centre,
         JointType::Prismatic,
         [-1.0, 0.0, 0.0],
-        (0.0, travel),
+        travel,
         d,
-    ));
+    );
     let t = thick / 2.0;
     let (hx, hy, hz) = (bx / 2.0, by / 2.0, bz / 2.0);
     b.span(
@@ -383,14 +362,7 @@ pub fn sliding_panel(
     goal: f64,
     d: Dyn,
 ) -> Part {
-    let mut b = Body::new(name, centre);
-    b.joint = Some(joint(
-        &format!("{name}_joint"),
-        JointType::Prismatic,
-        axis,
-        (0.0, travel),
-        d,
-    ));
+    let mut b = jointed(name, centre, JointType::Prismatic, axis, travel, d);
     b.boxg(
         &format!("{name}_panel"),
         [-thick / 2.0, 0.0, 0.0],
@@ -430,14 +402,14 @@ pub fn lift_lid(
     goal: f64,
     d: Dyn,
 ) -> Part {
-    let mut b = Body::new(name, centre);
-    b.joint = Some(joint(
-        &format!("{name}_joint"),
+    let mut b = jointed(
+        name,
+        centre,
         JointType::Prismatic,
         [0.0, 0.0, 1.0],
-        (0.0, travel),
+        travel,
         d,
-    ));
+    );
     b.boxg(
         &format!("{name}_plate"),
         [0.0, 0.0, thick / 2.0],
