@@ -25,11 +25,6 @@ pub struct IkConfig {
     pub fine_damping: f64,
     /// Error below which `fine_damping` applies [m] and [rad].
     pub fine_threshold: f64,
-    /// Null-space pull toward the nominal configuration while tracking a Cartesian path
-    /// ([`IkSolver::null_space_step`]): the fraction of the distance to the nominal posture closed
-    /// per metre of path (path metric of `motion`), so it starts and stops with the path's own
-    /// smooth speed profile [1/m].
-    pub tracking_null_gain_per_m: f64,
     /// Iterations `solve` may use.
     pub max_iterations: usize,
     /// Converged when the position error is below this [m] …
@@ -50,7 +45,6 @@ impl Default for IkConfig {
             damping: 0.02,
             fine_damping: 1e-3,
             fine_threshold: 1e-5,
-            tracking_null_gain_per_m: 0.0,
             max_iterations: 500,
             position_tolerance_m: 1e-4,
             rotation_tolerance_rad: 1e-3,
@@ -181,34 +175,6 @@ impl IkSolver {
         };
         let null = SMatrix::<f64, DOF, DOF>::identity() - j.transpose() * inv * j;
         let dq = null * g;
-        for i in 0..DOF {
-            q[i] = (q[i] + dq[i]).clamp(self.lower[i], self.upper[i]);
-        }
-        Ok(())
-    }
-
-    /// One pure null-space step toward the nominal configuration for a path advance of `ds_m`:
-    /// Δq = (I − J⁺J)·g·(q_nom − q) with g = `tracking_null_gain_per_m` · `ds_m`, so the end
-    /// effector does not move to first order. Call it once per path sample, then converge the task
-    /// with [`IkSolver::track_step`]. No heap allocation.
-    pub fn null_space_step(&mut self, q: &mut [f64; DOF], ds_m: f64) -> Result<(), IkError> {
-        let gain = (self.cfg.tracking_null_gain_per_m * ds_m).clamp(0.0, 1.0);
-        if gain <= 0.0 {
-            return Ok(());
-        }
-        self.chain.jacobian_into(q, &mut self.jac)?;
-        let mut j = SMatrix::<f64, 6, DOF>::zeros();
-        for r in 0..6 {
-            for c in 0..DOF {
-                j[(r, c)] = self.jac[(r, c)];
-            }
-        }
-        let l2 = self.cfg.fine_damping * self.cfg.fine_damping;
-        let Some(chol) = (j * j.transpose() + Matrix6::identity() * l2).cholesky() else {
-            return Ok(());
-        };
-        let pull = SVector::<f64, DOF>::from_fn(|i, _| self.nominal[i] - q[i]) * gain;
-        let dq = pull - j.transpose() * chol.solve(&(j * pull));
         for i in 0..DOF {
             q[i] = (q[i] + dq[i]).clamp(self.lower[i], self.upper[i]);
         }

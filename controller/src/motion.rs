@@ -395,14 +395,10 @@ fn sample_path_once(
     let n = (traj.get_duration() / dt).ceil() as usize + 1;
     track.reserve_check(n)?;
     let mut q = *q_start;
-    let mut s_prev = 0.0;
     for k in 0..n {
         let t = (k as f64 * dt).min(traj.get_duration());
         let (s, _, _) = traj.at_time(t);
         let target = spline.pose(s[0]);
-        ik.null_space_step(&mut q, s[0] - s_prev)
-            .map_err(|e| MotionError::Ruckig(e.to_string()))?;
-        s_prev = s[0];
         let mut err = (f64::INFINITY, f64::INFINITY);
         for _ in 0..300 {
             let e = ik

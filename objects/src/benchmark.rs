@@ -456,10 +456,7 @@ fn hold_parts(b: &mut crate::builder::Body, look: &crate::builder::Look) {
 
 /// Every instance id, category by category.
 pub fn ids() -> Vec<String> {
-    Category::ALL
-        .iter()
-        .flat_map(|c| (0..c.count()).map(move |i| format!("{}-{i:04}", c.name())))
-        .collect()
+    ids_in(None, None)
 }
 
 /// The manifest: one entry per instance, in id order.

@@ -991,15 +991,6 @@ impl Controller {
             let n = if i == 0 { 1 } else { SUBSTEPS };
             for k in 1..=n {
                 let target = from.lerp_slerp(&to, k as f64 / n as f64);
-                // The same posture pull per metre of path as execution (motion::sample_path_once).
-                let ds = crate::motion::pose_distance(
-                    &from.lerp_slerp(&to, (k - 1) as f64 / n as f64),
-                    &target,
-                    self.cfg.path.rotation_weight_m_per_rad,
-                );
-                if self.ik.null_space_step(&mut q, ds).is_err() {
-                    return i;
-                }
                 let mut ok = false;
                 for _ in 0..100 {
                     match self.ik.track_step(&target, &mut q) {
