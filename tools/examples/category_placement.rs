@@ -2,7 +2,7 @@
 //! N instances for a grid of handle positions (distance from the robot along the default line,
 //! sideways offset, height) and yaws, and prints the success count of each placement.
 //!
-//! `cargo run --release -p flowbot-tools --example category_placement -- box 6 [wide]`
+//! `cargo run --release -p flowbot-tools --example category_placement -- box 6 [wide | yaw=1.1,1.6]`
 
 use flowbot_controller::runtime::ControllerConfig;
 use flowbot_objects::benchmark::{Category, Placement, category_placement};
@@ -33,8 +33,16 @@ fn main() -> anyhow::Result<()> {
     } else {
         vec![-0.1, 0.0, 0.1]
     };
-    // A third argument `wide` scans yaws ±1.2 rad around the default instead of ±0.3.
-    let yaws: Vec<f64> = if args.get(3).map(String::as_str) == Some("wide") {
+    // A third argument `wide` scans yaws ±1.2 rad around the default instead of ±0.3; a list
+    // such as `yaw=1.1,1.6` scans those absolute yaws [rad].
+    let yaw_list = args.get(3).and_then(|a| a.strip_prefix("yaw=")).map(|l| {
+        l.split(',')
+            .filter_map(|v| v.parse::<f64>().ok())
+            .collect::<Vec<_>>()
+    });
+    let yaws: Vec<f64> = if let Some(list) = yaw_list {
+        list
+    } else if args.get(3).map(String::as_str) == Some("wide") {
         [-1.2, -0.6, 0.0, 0.6, 1.2]
             .iter()
             .map(|d| yaw0 + d)

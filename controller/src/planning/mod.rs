@@ -1,8 +1,10 @@
 //! FlowBot++ planning: contact selection from the flow, K-step articulation trajectories with the
 //! end-effector orientation carried along, and the grasp sequence around them.
 
+pub mod clearance;
 pub mod contact;
 pub mod trajectory;
 
+pub use clearance::{BodySphere, SAWYER_GRIPPER, clear_prefix};
 pub use contact::{ContactConfig, ContactError, GraspCandidate, select_contact};
 pub use trajectory::{Waypoint, prismatic_trajectory, revolute_trajectory, rodrigues};

@@ -16,7 +16,8 @@ use crate::ik::{DOF, IkSolver, pose_error};
 use crate::motion::{Track, append_cartesian_path, append_joint_motion, line_path};
 use crate::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
 use crate::planning::{
-    GraspCandidate, Waypoint, prismatic_trajectory, revolute_trajectory, select_contact,
+    GraspCandidate, SAWYER_GRIPPER, Waypoint, clear_prefix, prismatic_trajectory,
+    revolute_trajectory, select_contact,
 };
 use crate::plant::{CommandMode, JointCommand, JointState};
 use crate::robot::RobotDescription;
@@ -952,7 +953,8 @@ impl Controller {
         Ok(())
     }
 
-    /// Rough count of articulation steps whose poses solve in IK from the grasp (plan time).
+    /// Rough count of articulation steps whose poses solve in IK from the grasp and keep the
+    /// gripper clear of the observed points off the part (plan time).
     fn feasible_steps(
         &mut self,
         g: &GraspCandidate,
@@ -973,7 +975,34 @@ impl Controller {
             Ok(est) => self.articulation_path(&est, &g.grasp_point, &rot, self.total_steps(kind)),
             Err(_) => return 0,
         };
-        self.reachable_prefix(q_grasp, &path)
+        // Where the gripper would run into the rest of the object (a toilet's cistern behind a
+        // lid, a cabinet's frame) the path ends there.
+        let obstacles: Vec<Vector3<f64>> = input
+            .points
+            .iter()
+            .zip(input.mask)
+            .filter(|(_, m)| !**m)
+            .map(|(p, _)| Vector3::from(*p))
+            .collect();
+        // At the grasp and the pre-grasp the part itself is an obstacle too (a gripper lying on a
+        // lid); along the path it moves with the gripper.
+        let everything: Vec<Vector3<f64>> =
+            input.points.iter().map(|p| Vector3::from(*p)).collect();
+        let grasp_and_pre = [
+            Waypoint {
+                position: g.grasp_point,
+                rotation: rot,
+            },
+            Waypoint {
+                position: g.grasp_point - g.approach * self.cfg.pregrasp_distance_m,
+                rotation: rot,
+            },
+        ];
+        if clear_prefix(&grasp_and_pre, &SAWYER_GRIPPER, &everything) < grasp_and_pre.len() {
+            return 0;
+        }
+        let clear = clear_prefix(&path, &SAWYER_GRIPPER, &obstacles);
+        self.reachable_prefix(q_grasp, &path[..clear])
     }
 
     /// Number of leading waypoints of `path` that can be tracked from `q_start` the way execution
