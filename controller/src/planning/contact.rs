@@ -107,6 +107,23 @@ pub fn select_contact(
     reference: &Rotation3<f64>,
     cfg: &ContactConfig,
 ) -> Result<GraspCandidate, ContactError> {
+    select_contact_with_hint(points, flow, mask, camera, reference, cfg, None)
+}
+
+/// [`select_contact`] with a fallback direction for the handle bar, used when the observed handle
+/// points are not clearly elongated (fewer than [`BAR_MIN_ELONGATION`] between the spreads along
+/// their two main directions: a short bar seen from its end, or side faces of a narrow part mixed
+/// in). For a revolute part the controller passes the inferred hinge axis: handles on doors,
+/// lids and levers run along it.
+pub fn select_contact_with_hint(
+    points: &[[f64; 3]],
+    flow: &[[f64; 3]],
+    mask: &[bool],
+    camera: &Vector3<f64>,
+    reference: &Rotation3<f64>,
+    cfg: &ContactConfig,
+    bar_hint: Option<&Vector3<f64>>,
+) -> Result<GraspCandidate, ContactError> {
     let idx: Vec<usize> = (0..points.len().min(flow.len()).min(mask.len()))
         .filter(|&i| {
             mask[i]
@@ -198,8 +215,13 @@ pub fn select_contact(
             cands.iter().map(|&j| pts[j]).collect()
         };
         let (_, hv, hl) = pca(&hp);
-        let big = (0..3).max_by(|a, b| hl[*a].total_cmp(&hl[*b])).unwrap_or(0);
-        hv.column(big).into()
+        let mut o = [0usize, 1, 2];
+        o.sort_by(|a, b| hl[*b].total_cmp(&hl[*a]));
+        let pca_dir: Vector3<f64> = hv.column(o[0]).into();
+        let hinted = bar_hint
+            .filter(|_| hl[o[0]] < BAR_MIN_ELONGATION * hl[o[1]].max(0.0))
+            .and_then(|h| (h - approach * h.dot(&approach)).try_normalize(1e-6));
+        hinted.unwrap_or(pca_dir)
     } else {
         // Edge: the edge runs perpendicular to the flow within the plane.
         normal
@@ -230,6 +252,10 @@ pub fn select_contact(
         index: idx[cands[0]],
     })
 }
+
+/// Ratio of the variances along the handle points' first and second main directions below which
+/// the bar direction is taken from the hint instead (a ratio of 9 is a 3:1 spread).
+pub const BAR_MIN_ELONGATION: f64 = 9.0;
 
 /// Handle points within this distance of the contact give the bar's direction [m].
 const BAR_FIT_RADIUS_M: f64 = 0.12;

@@ -6,5 +6,7 @@ pub mod contact;
 pub mod trajectory;
 
 pub use clearance::{BodySphere, SAWYER_GRIPPER, clear_prefix};
-pub use contact::{ContactConfig, ContactError, GraspCandidate, select_contact};
+pub use contact::{
+    ContactConfig, ContactError, GraspCandidate, select_contact, select_contact_with_hint,
+};
 pub use trajectory::{Waypoint, prismatic_trajectory, revolute_trajectory, rodrigues};

@@ -17,7 +17,7 @@ use crate::motion::{Track, append_cartesian_path, append_joint_motion, line_path
 use crate::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
 use crate::planning::{
     GraspCandidate, SAWYER_GRIPPER, Waypoint, clear_prefix, prismatic_trajectory,
-    revolute_trajectory, select_contact,
+    revolute_trajectory, select_contact_with_hint,
 };
 use crate::plant::{CommandMode, JointCommand, JointState};
 use crate::robot::RobotDescription;
@@ -771,13 +771,29 @@ impl Controller {
             .forward(&state.position_rad)
             .map_err(|_| Reflex::NotFinite { field: 0, joint: 0 })?;
         let cam = Vector3::from(input.camera_position);
-        let grasp = match select_contact(
+        // A revolute part's handle runs along its hinge: the inferred axis is the fallback for
+        // the bar direction when the handle points do not show it.
+        let axis_hint = match kind {
+            ArticulationType::Revolute => infer(
+                input.points,
+                &pred.flow,
+                &pred.projection,
+                input.mask,
+                kind,
+                &self.cfg.inference,
+            )
+            .ok()
+            .map(|e| e.axis),
+            ArticulationType::Prismatic => None,
+        };
+        let grasp = match select_contact_with_hint(
             input.points,
             &pred.flow,
             input.mask,
             &cam,
             &x.rotation.to_rotation_matrix(),
             &self.cfg.contact,
+            axis_hint.as_ref(),
         ) {
             Ok(g) => g,
             Err(e) => {
