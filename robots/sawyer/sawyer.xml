@@ -156,6 +156,7 @@
     <numeric name="sawyer/pose/neutral" data="0 -1.18 0 2.18 0 0.57 3.3161"/>
     <numeric name="sawyer/pose/zero" data="0 0 0 0 0 0 0"/>
     <numeric name="sawyer/pose/ready" data="0 -0.6 0 1.6 0 0.6 3.3161"/>
+    <numeric name="sawyer/pose/observe" data="1.2 -1.18 0 2.18 0 0.57 3.3161"/>
     <text name="sawyer/joints" data="right_j0 right_j1 right_j2 right_j3 right_j4 right_j5 right_j6"/>
     <text name="sawyer/ee_site" data="grasp_site"/>
   </custom>

@@ -336,7 +336,8 @@ pub struct RobotConfig {
 impl Default for RobotConfig {
     fn default() -> Self {
         RobotConfig {
-            initial_pose: "neutral".into(),
+            // Out of the default camera's view of the workspace (robots/sawyer/README.md).
+            initial_pose: "observe".into(),
             initial_gripper_opening_m: 0.020833,
         }
     }

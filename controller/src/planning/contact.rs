@@ -262,32 +262,34 @@ const BAR_FIT_RADIUS_M: f64 = 0.12;
 
 /// The part's plane: PCA of all points, then PCA again of the points within
 /// `PLANE_INLIER_M` (5 cm, more than a handle's stand-off) of that first plane (median height), so
-/// that a few points seen through a gap far behind the panel do not tilt it.
+/// that a few points seen through a gap far behind the panel do not tilt it; then once more with
+/// the points within `PLANE_SURFACE_M` (1 cm, less than a handle's stand-off) of the second plane,
+/// so that a handle that makes up a large share of a small part's points does not tilt it either.
 fn plane_fit(pts: &[Vector3<f64>]) -> (Vector3<f64>, Matrix3<f64>, Vector3<f64>) {
     const PLANE_INLIER_M: f64 = 0.05;
-    let (c, vecs, vals) = pca(pts);
-    let k = (0..3)
-        .min_by(|a, b| vals[*a].total_cmp(&vals[*b]))
-        .unwrap_or(0);
-    let n: Vector3<f64> = vecs.column(k).into();
-    let mut h: Vec<f64> = pts.iter().map(|p| (p - c).dot(&n)).collect();
-    let mut sorted = h.clone();
-    sorted.sort_by(|a, b| a.total_cmp(b));
-    let med = sorted[sorted.len() / 2];
-    for v in &mut h {
-        *v -= med;
+    const PLANE_SURFACE_M: f64 = 0.01;
+    let mut fit = pca(pts);
+    for band in [PLANE_INLIER_M, PLANE_SURFACE_M] {
+        let (c, vecs, vals) = fit;
+        let k = (0..3)
+            .min_by(|a, b| vals[*a].total_cmp(&vals[*b]))
+            .unwrap_or(0);
+        let n: Vector3<f64> = vecs.column(k).into();
+        let h: Vec<f64> = pts.iter().map(|p| (p - c).dot(&n)).collect();
+        let mut sorted = h.clone();
+        sorted.sort_by(|a, b| a.total_cmp(b));
+        let med = sorted[sorted.len() / 2];
+        let inliers: Vec<Vector3<f64>> = pts
+            .iter()
+            .zip(&h)
+            .filter(|(_, v)| (*v - med).abs() < band)
+            .map(|(p, _)| *p)
+            .collect();
+        if inliers.len() >= 10 && inliers.len() < pts.len() {
+            fit = pca(&inliers);
+        }
     }
-    let inliers: Vec<Vector3<f64>> = pts
-        .iter()
-        .zip(&h)
-        .filter(|(_, v)| v.abs() < PLANE_INLIER_M)
-        .map(|(p, _)| *p)
-        .collect();
-    if inliers.len() >= 10 && inliers.len() < pts.len() {
-        pca(&inliers)
-    } else {
-        (c, vecs, vals)
-    }
+    fit
 }
 
 /// Unit surface normal at point `i` from its 40 nearest masked neighbours (PCA; wide enough that a
