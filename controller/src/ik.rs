@@ -100,11 +100,6 @@ pub fn pose_error(
 }
 
 impl IkSolver {
-    /// The configuration the null-space pull aims at [rad].
-    pub fn nominal(&self) -> [f64; DOF] {
-        self.nominal
-    }
-
     /// A solver for `chain` within `limits`, pulled toward `nominal`.
     pub fn new(
         chain: KinematicChain,

@@ -189,9 +189,6 @@ const FINGER_OPEN_M: f64 = 0.020833;
 /// Duration of a smooth stop along the current segment [s].
 const STOP_TIME_S: f64 = 0.8;
 
-/// The named pose that keeps the arm out of the camera's view (not an IK seed).
-pub const OBSERVE_POSE: &str = "observe";
-
 fn pose_of(w: &Waypoint) -> Isometry3<f64> {
     Isometry3::from_parts(
         Translation3::from(w.position),
@@ -805,17 +802,13 @@ impl Controller {
                 return Err(r);
             }
         };
-        // Seeds for the pre-grasp IK: the nominal (neutral) pose, the named working poses and a
-        // spread over the ranges. Neither the pose the arm waited in for the observation nor the
-        // `observe` pose (turned away from the workspace) is a seed: the grasp chosen does not
-        // depend on where the arm was when the object was seen.
-        let mut seeds: Vec<[f64; DOF]> = vec![self.ik.nominal()];
+        // Seeds for the pre-grasp IK: current, named poses, a spread over the ranges.
+        let mut seeds: Vec<[f64; DOF]> = vec![state.position_rad];
         seeds.extend(
             self.robot
                 .poses
-                .iter()
-                .filter(|(name, _)| name.as_str() != OBSERVE_POSE)
-                .map(|(_, p)| std::array::from_fn(|i| p[i])),
+                .values()
+                .map(|p| std::array::from_fn(|i| p[i])),
         );
         let lim = self.robot.limits.clone();
         seeds.extend((0..24).map(|k| {
