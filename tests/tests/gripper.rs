@@ -8,7 +8,10 @@ use flowbot_twin::{SceneConfig, Twin};
 
 /// A 2 kg probe on a vertical slide, centred between the pads of the gripper at the neutral pose.
 fn probe_scene(dir: &std::path::Path, geom: &str, start_opening_m: f64) -> Twin {
-    let cfg0 = SceneConfig::default();
+    // The neutral pose (jaws along world y), not the default start pose turned away from the
+    // camera.
+    let mut cfg0 = SceneConfig::default();
+    cfg0.robot.initial_pose = "neutral".into();
     let site = Twin::new(&cfg0)
         .unwrap()
         .site_pose("grasp_site")
@@ -25,7 +28,7 @@ fn probe_scene(dir: &std::path::Path, geom: &str, start_opening_m: f64) -> Twin 
     );
     let path = dir.join("probe.xml");
     std::fs::write(&path, xml).unwrap();
-    let mut cfg = SceneConfig::default();
+    let mut cfg = cfg0.clone();
     cfg.object = ObjectConfig::Mjcf(MjcfObjectConfig {
         path,
         root_body: "probe".into(),

@@ -71,11 +71,12 @@ fn when_the_part_is_hidden_before_the_grasp_expect_perception_failed() {
 
 #[test]
 fn when_the_part_is_hidden_after_the_first_estimate_expect_the_last_estimate_reused() {
-    // The first articulation estimate is made at about 4.6 s; afterwards the camera sees nothing
-    // of the drawer: the replans keep its last estimate and the drawer still opens.
+    // The first articulation estimate is made at about 5.4 s (the arm starts turned away from the
+    // camera); afterwards the camera sees nothing of the drawer: the replans keep its last
+    // estimate and the drawer still opens.
     let ep = EpisodeConfig {
         faults: FaultInjection {
-            hide_part_after_s: Some(5.0),
+            hide_part_after_s: Some(6.0),
             ..Default::default()
         },
         ..Default::default()

@@ -7,6 +7,7 @@ use clap::{Args, Parser, Subcommand};
 use tracing_subscriber::EnvFilter;
 
 mod commands;
+mod training;
 
 /// FlowBot++ digital twin and controller.
 #[derive(Debug, Parser)]
@@ -49,6 +50,12 @@ enum Command {
     Bench(commands::bench::BenchCmd),
     /// The procedural 21-category object benchmark: list, show, manifest.
     Objects(commands::objects::ObjectsCmd),
+    /// Generate the FlowProjNet training dataset from the benchmark (parallel, resumable).
+    Dataset(commands::dataset::DatasetCmd),
+    /// Train FlowProjNet on a dataset: checkpoints, resume, time budget, JSON record.
+    Train(commands::train::TrainCmd),
+    /// FlowProjNet accuracy per category on a dataset split (markdown table + JSON).
+    Metrics(commands::metrics::MetricsCmd),
 }
 
 fn main() -> Result<()> {
@@ -67,5 +74,8 @@ fn main() -> Result<()> {
         Command::Eval(c) => c.run(),
         Command::Bench(c) => c.run(),
         Command::Objects(c) => c.run(),
+        Command::Dataset(c) => c.run(),
+        Command::Train(c) => c.run(),
+        Command::Metrics(c) => c.run(),
     }
 }

@@ -128,7 +128,7 @@ fn when_config_file_has_a_bad_value_expect_nonzero_exit_and_message_naming_the_f
 fn when_run_executes_one_episode_expect_trace_replans_and_summary() {
     let dir = tmp("run");
     let out = flowbot()
-        .args(["run", "--part", "drawer", "--out"])
+        .args(["run", "--part", "drawer", "--perception", "oracle", "--out"])
         .arg(&dir)
         .output()
         .unwrap();
@@ -140,6 +140,7 @@ fn when_run_executes_one_episode_expect_trace_replans_and_summary() {
     let summary: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["metrics"]["success"], true, "{summary}");
+    assert_eq!(summary["perception"], "oracle", "{summary}");
     let trace = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
     let mut lines = trace.lines();
     assert!(lines.next().unwrap().starts_with("time_s,phase,q0"));
@@ -161,6 +162,8 @@ fn when_eval_is_interrupted_and_rerun_expect_it_resumes_without_repeating_episod
             "drawer",
             "--policies",
             "flowbot_pp",
+            "--perceptions",
+            "oracle",
             "--seeds",
             seeds,
             "--out",
@@ -189,8 +192,57 @@ fn when_eval_is_interrupted_and_rerun_expect_it_resumes_without_repeating_episod
     assert_eq!(lines, 2);
     let table = std::fs::read_to_string(dir.join("table.md")).unwrap();
     assert!(
-        table.contains("| flowbot_pp |") && table.contains("Success rate"),
+        table.contains("| flowbot_pp (oracle) |") && table.contains("Success rate"),
         "{table}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn when_run_uses_the_default_perception_expect_the_shipped_network_to_drive_the_episode() {
+    let dir = tmp("run_learned");
+    let out = flowbot()
+        .args(["run", "--part", "drawer", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["perception"], "learned", "{summary}");
+    assert_eq!(summary["metrics"]["limit_violations"], 0, "{summary}");
+    let replans: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("replans.json")).unwrap()).unwrap();
+    assert!(
+        !replans.as_array().unwrap().is_empty(),
+        "the network's prediction led to a grasp plan: {replans}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn when_weights_are_corrupt_expect_an_error_naming_the_file() {
+    let dir = tmp("bad_weights");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("broken.safetensors");
+    std::fs::write(&bad, b"not a safetensors file").unwrap();
+    let out = flowbot()
+        .args(["run", "--part", "drawer", "--weights"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(dir.join("o"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("broken.safetensors"), "{err}");
+    assert!(
+        !dir.join("o").exists(),
+        "no outputs with unreadable weights"
     );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -167,11 +167,22 @@ pub fn normalized_distance(j_end: f64, j_init: f64, j_goal: f64) -> f64 {
     (j_end - j_goal).abs() / (j_goal - j_init).abs().max(1e-12)
 }
 
-/// Run one episode of `controller_cfg` on the scene.
+/// Run one episode of `controller_cfg` on the scene with the (noisy) oracle as perception.
 pub fn run_episode(
     scene: &SceneConfig,
     controller_cfg: &ControllerConfig,
     ep: &EpisodeConfig,
+) -> Result<EpisodeResult> {
+    run_episode_with(scene, controller_cfg, ep, None)
+}
+
+/// Run one episode with `perception` (a learned model, for instance) in place of the oracle;
+/// `None` uses the oracle configured by `ep.oracle_noise`.
+pub fn run_episode_with(
+    scene: &SceneConfig,
+    controller_cfg: &ControllerConfig,
+    ep: &EpisodeConfig,
+    mut perception: Option<&mut dyn Perception>,
 ) -> Result<EpisodeResult> {
     let wall = Instant::now();
     let mut twin = Twin::new(scene)?;
@@ -272,12 +283,20 @@ pub fn run_episode(
                         }
                     });
                     let t_plan = Instant::now();
-                    let _ = ctrl.service(&state, &mut oracle as &mut dyn Perception, input);
+                    let p: &mut dyn Perception = match perception.as_deref_mut() {
+                        Some(p) => p,
+                        None => &mut oracle,
+                    };
+                    let _ = ctrl.service(&state, p, input);
                     plan_wall += t_plan.elapsed().as_secs_f64();
                     replans += 1;
                 }
                 (Pending::Retreat, _) => {
-                    let _ = ctrl.service(&state, &mut oracle as &mut dyn Perception, None);
+                    let p: &mut dyn Perception = match perception.as_deref_mut() {
+                        Some(p) => p,
+                        None => &mut oracle,
+                    };
+                    let _ = ctrl.service(&state, p, None);
                 }
                 _ => {}
             }

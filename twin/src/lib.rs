@@ -7,10 +7,12 @@
 //!   controller's [`flowbot_controller::Plant`] interface;
 //! * [`observation`] casts depth rays (GL-free, `mj_multiRay`), back-projects them to a segmented
 //!   world-frame point cloud and downsamples it by farthest point sampling;
-//! * [`labels`] computes ground-truth Articulation Flow and Articulation Projection per point.
+//! * [`labels`] computes ground-truth Articulation Flow and Articulation Projection per point;
+//! * [`dataset`] generates FlowProjNet training data from benchmark instances.
 
 pub mod camera;
 pub mod config;
+pub mod dataset;
 pub mod drive;
 pub mod episode;
 pub mod error;

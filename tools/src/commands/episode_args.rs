@@ -1,10 +1,12 @@
 //! Options shared by `run` and `eval`.
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use anyhow::{Context, Result};
 use clap::Args;
 use flowbot_controller::runtime::{ControllerConfig, Policy};
+use flowbot_flowprojnet::{FlowProjNetPerception, SharedFlowProjNet};
 use flowbot_twin::episode::EpisodeConfig;
 
 /// Parse a policy name.
@@ -19,6 +21,36 @@ pub fn parse_policy(s: &str) -> Result<Policy, String> {
                 Policy::ALL.map(|p| p.name()).join(", ")
             )
         })
+}
+
+/// Which perception drives the controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PerceptionChoice {
+    /// FlowProjNet and its classifier (the shipped weights, or `--weights`).
+    Learned,
+    /// The twin's ground-truth flow, projection and type (optionally degraded).
+    Oracle,
+}
+
+impl PerceptionChoice {
+    /// Name in tables and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            PerceptionChoice::Learned => "learned",
+            PerceptionChoice::Oracle => "oracle",
+        }
+    }
+}
+
+/// Parse a perception name.
+pub fn parse_perception(s: &str) -> Result<PerceptionChoice, String> {
+    match s {
+        "learned" => Ok(PerceptionChoice::Learned),
+        "oracle" => Ok(PerceptionChoice::Oracle),
+        _ => Err(format!(
+            "unknown perception '{s}'; expected learned or oracle"
+        )),
+    }
 }
 
 /// Controller and episode options.
@@ -45,9 +77,22 @@ pub struct EpisodeArgs {
     /// Noisy oracle: fraction of masked points with wrong-part predictions.
     #[arg(long, default_value_t = 0.0)]
     pub wrong_part: f64,
+    /// FlowProjNet weights (safetensors, from `train`) instead of the ones that ship with the
+    /// project.
+    #[arg(long, value_name = "FILE")]
+    pub weights: Option<PathBuf>,
 }
 
 impl EpisodeArgs {
+    /// The learned perception: `--weights`, or the shipped weights.
+    pub fn learned(&self) -> Result<SharedFlowProjNet> {
+        let p = match &self.weights {
+            Some(f) => FlowProjNetPerception::load(f)?,
+            None => FlowProjNetPerception::embedded()?,
+        };
+        Ok(SharedFlowProjNet(Arc::new(p)))
+    }
+
     /// The controller configuration for `policy`.
     pub fn controller(&self, policy: Policy) -> Result<ControllerConfig> {
         let mut c = match &self.controller_config {

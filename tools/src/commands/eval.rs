@@ -8,13 +8,13 @@ use std::sync::Mutex;
 use anyhow::{Context, Result};
 use clap::Args;
 use flowbot_controller::runtime::Policy;
-use flowbot_twin::episode::run_episode;
+use flowbot_twin::episode::run_episode_with;
 use flowbot_twin::variation::varied_scene;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::episode_args::{EpisodeArgs, parse_policy};
+use super::episode_args::{EpisodeArgs, PerceptionChoice, parse_perception, parse_policy};
 use crate::SceneArgs;
 
 /// Evaluate policies over seeded scene variations.
@@ -35,6 +35,10 @@ pub struct EvalCmd {
     /// Policies (comma separated).
     #[arg(long, value_delimiter = ',', default_value = "flowbot_pp", value_parser = parse_policy)]
     policies: Vec<Policy>,
+    /// Perceptions to compare (comma separated): `learned` (FlowProjNet) and/or `oracle` (the
+    /// twin's ground truth, with the noise options).
+    #[arg(long, value_delimiter = ',', default_value = "learned", value_parser = parse_perception)]
+    perceptions: Vec<PerceptionChoice>,
     /// Number of seeds (1 … N).
     #[arg(long, default_value_t = 10)]
     seeds: u64,
@@ -92,9 +96,22 @@ struct Row {
     /// Its split.
     #[serde(default)]
     split: Option<String>,
+    /// Perception (`learned` or `oracle`; rows written before the learned model existed are
+    /// oracle rows).
+    #[serde(default = "oracle_name")]
+    perception: String,
+}
+
+fn oracle_name() -> String {
+    PerceptionChoice::Oracle.name().to_string()
 }
 
 impl Row {
+    /// Policy and perception, as the tables' method column.
+    fn method(&self) -> String {
+        format!("{} ({})", self.policy, self.perception)
+    }
+
     fn unit(&self) -> Unit {
         match &self.instance {
             Some(i) => Unit::Instance(i.clone()),
@@ -182,7 +199,7 @@ impl EvalCmd {
         }
         let have: HashSet<(Unit, String, u64)> = done
             .iter()
-            .map(|r| (r.unit(), r.policy.clone(), r.seed))
+            .map(|r| (r.unit(), r.method(), r.seed))
             .collect();
         let units = self.units()?;
         let benchmark = matches!(units.first(), Some(Unit::Instance(_)));
@@ -195,13 +212,22 @@ impl EvalCmd {
         let mut jobs = Vec::new();
         for unit in &units {
             for policy in &self.policies {
-                for seed in &seeds {
-                    if !have.contains(&(unit.clone(), policy.name().to_string(), *seed)) {
-                        jobs.push((unit.clone(), *policy, *seed));
+                for perception in &self.perceptions {
+                    for seed in &seeds {
+                        let method = format!("{} ({})", policy.name(), perception.name());
+                        if !have.contains(&(unit.clone(), method, *seed)) {
+                            jobs.push((unit.clone(), *policy, *perception, *seed));
+                        }
                     }
                 }
             }
         }
+        // The network is loaded once and shared by the evaluation threads.
+        let learned = if self.perceptions.contains(&PerceptionChoice::Learned) {
+            Some(self.episode.learned()?)
+        } else {
+            None
+        };
         // Check the configuration once before starting the pool.
         for policy in &self.policies {
             self.episode.controller(*policy)?;
@@ -228,7 +254,7 @@ impl EvalCmd {
         );
         let new_rows: Vec<Result<Row>> = jobs
             .par_iter()
-            .map(|(unit, policy, seed)| {
+            .map(|(unit, policy, perception, seed)| {
                 let (scene, entry) = match unit {
                     Unit::Part(part) => {
                         let mut scene = varied_scene(&base, *seed);
@@ -250,8 +276,20 @@ impl EvalCmd {
                 };
                 let ctrl = self.episode.controller(*policy)?;
                 let ep = self.episode.episode(*seed, false)?;
-                let r = run_episode(&scene, &ctrl, &ep)
-                    .with_context(|| format!("{label} / {} / seed {seed}", policy.name()))?;
+                let mut model = learned.clone();
+                let p = match perception {
+                    PerceptionChoice::Learned => model
+                        .as_mut()
+                        .map(|m| m as &mut dyn flowbot_controller::perception::Perception),
+                    PerceptionChoice::Oracle => None,
+                };
+                let r = run_episode_with(&scene, &ctrl, &ep, p).with_context(|| {
+                    format!(
+                        "{label} / {} / {} / seed {seed}",
+                        policy.name(),
+                        perception.name()
+                    )
+                })?;
                 let m = r.metrics;
                 let row = Row {
                     part: scene.task.part.clone(),
@@ -270,6 +308,7 @@ impl EvalCmd {
                     instance: entry.as_ref().map(|e| e.id.clone()),
                     category: entry.as_ref().map(|e| e.category.name().to_string()),
                     split: entry.as_ref().map(|e| e.split.name().to_string()),
+                    perception: perception.name().to_string(),
                 };
                 let line = serde_json::to_string(&row)?;
                 let mut f = sink.lock().expect("sink lock");
@@ -289,14 +328,14 @@ impl EvalCmd {
         // Report on the requested units only (the JSONL may hold others from earlier runs).
         let wanted: HashSet<&Unit> = units.iter().collect();
         done.retain(|r| wanted.contains(&r.unit()));
-        done.sort_by(|a, b| (a.unit(), &a.policy, a.seed).cmp(&(b.unit(), &b.policy, b.seed)));
+        done.sort_by_key(|r| (r.unit(), r.method(), r.seed));
         // CSV.
         let mut csv = String::from(
-            "part,policy,seed,normalized_distance,success,sim_time_s,wall_time_s,replans,ee_path_length_m,part_velocity_sign_changes,peak_force_n,limit_violations,fault,instance,category,split\n",
+            "part,policy,seed,normalized_distance,success,sim_time_s,wall_time_s,replans,ee_path_length_m,part_velocity_sign_changes,peak_force_n,limit_violations,fault,instance,category,split,perception\n",
         );
         for r in &done {
             csv += &format!(
-                "{},{},{},{:.6},{},{:.3},{:.3},{},{:.4},{},{:.2},{},{},{},{},{}\n",
+                "{},{},{},{:.6},{},{:.3},{:.3},{},{:.4},{},{:.2},{},{},{},{},{},{}\n",
                 r.part,
                 r.policy,
                 r.seed,
@@ -312,7 +351,8 @@ impl EvalCmd {
                 r.fault.as_deref().unwrap_or("").replace(',', ";"),
                 r.instance.as_deref().unwrap_or(""),
                 r.category.as_deref().unwrap_or(""),
-                r.split.as_deref().unwrap_or("")
+                r.split.as_deref().unwrap_or(""),
+                r.perception
             );
         }
         std::fs::write(self.out.join("results.csv"), csv)?;
@@ -320,16 +360,23 @@ impl EvalCmd {
         let mut agg: BTreeMap<(String, String, String), Agg> = BTreeMap::new();
         for r in &done {
             let group = r.split.clone().unwrap_or_default();
-            let e = agg
-                .entry((group, r.policy.clone(), r.column()))
-                .or_default();
+            let e = agg.entry((group, r.method(), r.column())).or_default();
             e.0 += 1;
             e.1 += r.normalized_distance;
             e.2 += r.success as usize;
             e.3 += r.limit_violations;
             e.4 += r.wall_time_s;
         }
-        let policies: Vec<String> = self.policies.iter().map(|p| p.name().to_string()).collect();
+        // Table rows: every (policy, perception) asked for, in the order given.
+        let policies: Vec<String> = self
+            .policies
+            .iter()
+            .flat_map(|p| {
+                self.perceptions
+                    .iter()
+                    .map(move |q| format!("{} ({})", p.name(), q.name()))
+            })
+            .collect();
         let groups: Vec<(String, &str)> = if benchmark {
             [
                 ("test_instance", "Training categories, novel instances"),
@@ -411,7 +458,7 @@ impl EvalCmd {
         std::fs::write(self.out.join("table.md"), &md)?;
         let summary: Vec<_> = agg
             .iter()
-            .map(|((g, p, col), a)| serde_json::json!({"split": g, "policy": p, "part_or_category": col, "episodes": a.0, "mean_normalized_distance": a.1 / a.0 as f64, "success_rate": a.2 as f64 / a.0 as f64, "limit_violations": a.3, "mean_wall_time_s": a.4 / a.0 as f64}))
+            .map(|((g, p, col), a)| serde_json::json!({"split": g, "method": p, "part_or_category": col, "episodes": a.0, "mean_normalized_distance": a.1 / a.0 as f64, "success_rate": a.2 as f64 / a.0 as f64, "limit_violations": a.3, "mean_wall_time_s": a.4 / a.0 as f64}))
             .collect();
         std::fs::write(
             self.out.join("summary.json"),

@@ -2,12 +2,15 @@
 
 pub mod bench;
 pub mod config;
+pub mod dataset;
 pub mod episode_args;
 pub mod eval;
+pub mod metrics;
 pub mod objects;
 pub mod observe;
 pub mod run;
 pub mod scene;
+pub mod train;
 
 use anyhow::{Context, Result};
 use flowbot_twin::SceneConfig;

@@ -6,11 +6,11 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use flowbot_controller::runtime::Policy;
-use flowbot_twin::episode::run_episode;
+use flowbot_twin::episode::run_episode_with;
 use flowbot_twin::variation::varied_scene;
 use serde_json::json;
 
-use super::episode_args::{EpisodeArgs, parse_policy};
+use super::episode_args::{EpisodeArgs, PerceptionChoice, parse_perception, parse_policy};
 use crate::SceneArgs;
 
 /// Run one episode and write its trace, replans and summary.
@@ -27,6 +27,9 @@ pub struct RunCmd {
     /// Policy: flowbot_pp, ap_only, flowbot3d, open_loop, normal_direction.
     #[arg(long, default_value = "flowbot_pp", value_parser = parse_policy)]
     policy: Policy,
+    /// Perception: `learned` (FlowProjNet with the shipped weights, or --weights) or `oracle`.
+    #[arg(long, default_value = "learned", value_parser = parse_perception)]
+    perception: PerceptionChoice,
     /// Scene variation seed (0: the scene exactly as configured).
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -42,7 +45,14 @@ impl RunCmd {
         let scene = varied_scene(&base, self.seed);
         let ctrl = self.episode.controller(self.policy)?;
         let ep = self.episode.episode(self.seed, true)?;
-        let r = run_episode(&scene, &ctrl, &ep)?;
+        let mut learned = match self.perception {
+            PerceptionChoice::Learned => Some(self.episode.learned()?),
+            PerceptionChoice::Oracle => None,
+        };
+        let p = learned
+            .as_mut()
+            .map(|m| m as &mut dyn flowbot_controller::perception::Perception);
+        let r = run_episode_with(&scene, &ctrl, &ep, p)?;
         std::fs::create_dir_all(&self.out)
             .with_context(|| format!("creating {}", self.out.display()))?;
         let path = self.out.join("trace.csv");
@@ -80,6 +90,7 @@ impl RunCmd {
         }
         let summary = json!({
             "policy": self.policy.name(),
+            "perception": self.perception.name(),
             "part": scene.task.part,
             "seed": self.seed,
             "horizon": ctrl.horizon_steps,

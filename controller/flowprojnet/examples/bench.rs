@@ -1,0 +1,164 @@
+//! Timing of FlowProjNet: inference per observation with 1 thread and all threads, one training
+//! step, peak memory. Prints figures; asserts nothing.
+//!
+//! `cargo run --release -p flowbot-flowprojnet --features train --example bench -- [BATCH] [STEPS]`
+
+use std::time::Instant;
+
+use burn::module::Module;
+use burn::optim::AdamConfig;
+use burn::tensor::Device;
+use flowbot_controller::perception::{Perception, PerceptionInput};
+use flowbot_flowprojnet::config::ModelConfig;
+use flowbot_flowprojnet::input::NetInput;
+use flowbot_flowprojnet::loss::LossConfig;
+use flowbot_flowprojnet::model::FlowProjNet;
+use flowbot_flowprojnet::synthetic::cabinet;
+use flowbot_flowprojnet::trainer::Trainer;
+use flowbot_flowprojnet::{FlowProjNetPerception, LabelledCloud};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+fn peak_rss_mib() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
+
+/// CPU time of the whole process (user + system) [s], from /proc/self/stat (10 ms ticks).
+fn cpu_time_s() -> f64 {
+    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else {
+        return f64::NAN;
+    };
+    let Some(rest) = s.rsplit(')').next() else {
+        return f64::NAN;
+    };
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| {
+        f.get(i)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+    };
+    // Fields after the command name: state is 0, utime 11, stime 12.
+    (tick(11) + tick(12)) / 100.0
+}
+
+fn stats(mut v: Vec<f64>) -> (f64, f64) {
+    v.sort_by(|a, b| a.total_cmp(b));
+    (v.iter().sum::<f64>() / v.len() as f64, v[v.len() / 2])
+}
+
+/// (mean wall, median wall, CPU per run) [ms].
+fn time_perception(
+    threads: usize,
+    cfg: &ModelConfig,
+    cloud: &LabelledCloud,
+    runs: usize,
+) -> (f64, f64, f64) {
+    let device = Device::flex();
+    device.seed(1);
+    let model = FlowProjNet::new(cfg, &device).expect("config");
+    let mut p = FlowProjNetPerception::new(model, cfg.clone())
+        .with_threads(threads)
+        .expect("pool");
+    let pts: Vec<[f64; 3]> = cloud
+        .input
+        .points
+        .iter()
+        .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
+        .collect();
+    let input = PerceptionInput {
+        points: &pts,
+        mask: &cloud.input.mask,
+        camera_position: [2.0, 0.0, 1.5],
+    };
+    for _ in 0..3 {
+        p.predict(&input).expect("predict");
+    }
+    let cpu0 = cpu_time_s();
+    let times: Vec<f64> = (0..runs)
+        .map(|_| {
+            let t = Instant::now();
+            p.predict(&input).expect("predict");
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    let cpu = (cpu_time_s() - cpu0) * 1e3 / runs as f64;
+    let (mean, median) = stats(times);
+    (mean, median, cpu)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let batch: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(16);
+    let steps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(5);
+    let cfg = ModelConfig::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let cloud = cabinet(&mut rng, cfg.num_points, false);
+    let params = FlowProjNet::new(&cfg, &Device::flex())
+        .expect("config")
+        .num_params();
+    let all = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!(
+        "FlowProjNet: {params} parameters, {} points per cloud",
+        cfg.num_points
+    );
+
+    // Geometry preparation alone (one cloud, this thread's pool).
+    let one = [cloud.input.clone()];
+    let t = Instant::now();
+    for _ in 0..20 {
+        NetInput::build(&one, &cfg, &Device::flex()).expect("input");
+    }
+    println!(
+        "geometry + packing, 1 cloud: {:.2} ms",
+        t.elapsed().as_secs_f64() * 1e3 / 20.0
+    );
+
+    for threads in [1, all] {
+        let (mean, median, cpu) = time_perception(threads, &cfg, &cloud, 100);
+        println!(
+            "inference, {threads} thread(s): wall mean {mean:.2} ms, median {median:.2} ms; CPU {cpu:.2} ms per 1200-point observation"
+        );
+    }
+
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(all)
+        .build_global()
+        .ok();
+    let data: Vec<LabelledCloud> = (0..batch)
+        .map(|i| cabinet(&mut rng, cfg.num_points, i % 2 == 1))
+        .collect();
+    let refs: Vec<&LabelledCloud> = data.iter().collect();
+    let device = Device::flex();
+    device.seed(2);
+    let model = FlowProjNet::new(&cfg, &device).expect("config");
+    let mut trainer = Trainer::new(
+        model,
+        cfg.clone(),
+        LossConfig::default(),
+        &AdamConfig::new(),
+    );
+    trainer.step(&refs, 1e-3).expect("step");
+    let mut times = Vec::new();
+    let cpu0 = cpu_time_s();
+    for _ in 0..steps {
+        let t = Instant::now();
+        trainer.step(&refs, 1e-3).expect("step");
+        times.push(t.elapsed().as_secs_f64());
+    }
+    let cpu = (cpu_time_s() - cpu0) / steps as f64;
+    let (mean, median) = stats(times);
+    println!("training step CPU time (all threads): {cpu:.3} s");
+    println!(
+        "training step, batch {batch} x {} points, {all} thread(s): mean {:.3} s, median {:.3} s ({:.1} samples/s)",
+        cfg.num_points,
+        mean,
+        median,
+        batch as f64 / median
+    );
+    if let Some(m) = peak_rss_mib() {
+        println!("peak RSS (VmHWM): {m:.0} MiB");
+    }
+}

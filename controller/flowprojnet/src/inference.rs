@@ -1,0 +1,85 @@
+//! Batched forward pass without gradients, read back into per-point arrays.
+
+use burn::tensor::Device;
+
+use crate::config::ModelConfig;
+use crate::input::{CloudInput, InputError, NetInput};
+use crate::model::{CLASS_OUTPUTS, FlowProjNet, POINT_OUTPUTS};
+
+/// Outputs for one cloud.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CloudPrediction {
+    /// Articulation Flow per network point.
+    pub flow: Vec<[f32; 3]>,
+    /// Articulation Projection per network point [m].
+    pub projection: Vec<[f32; 3]>,
+    /// Type logits (revolute, prismatic).
+    pub logits: [f32; 2],
+}
+
+impl CloudPrediction {
+    /// True when the prismatic logit is larger.
+    pub fn is_prismatic(&self) -> bool {
+        self.logits[1] > self.logits[0]
+    }
+}
+
+/// Why inference failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InferenceError {
+    /// Bad input.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// The output could not be read back.
+    #[error("inference: reading {tensor} back failed: {reason}")]
+    Readback {
+        /// Which output.
+        tensor: &'static str,
+        /// Backend message.
+        reason: String,
+    },
+}
+
+/// Run `model` (on a device without autodiff, or `model.valid()`) over `clouds`.
+pub fn predict_batch(
+    model: &FlowProjNet,
+    cfg: &ModelConfig,
+    clouds: &[CloudInput],
+    device: &Device,
+) -> Result<Vec<CloudPrediction>, InferenceError> {
+    let input = NetInput::build(clouds, cfg, device)?;
+    let out = model.forward(&input);
+    let point =
+        out.point
+            .into_data()
+            .try_to_vec::<f32>()
+            .map_err(|e| InferenceError::Readback {
+                tensor: "point",
+                reason: format!("{e:?}"),
+            })?;
+    let logits =
+        out.logits
+            .into_data()
+            .try_to_vec::<f32>()
+            .map_err(|e| InferenceError::Readback {
+                tensor: "logits",
+                reason: format!("{e:?}"),
+            })?;
+    let n = cfg.num_points;
+    Ok((0..clouds.len())
+        .map(|b| {
+            let rows = &point[b * n * POINT_OUTPUTS..(b + 1) * n * POINT_OUTPUTS];
+            CloudPrediction {
+                flow: rows
+                    .chunks_exact(POINT_OUTPUTS)
+                    .map(|r| [r[0], r[1], r[2]])
+                    .collect(),
+                projection: rows
+                    .chunks_exact(POINT_OUTPUTS)
+                    .map(|r| [r[3], r[4], r[5]])
+                    .collect(),
+                logits: [logits[b * CLASS_OUTPUTS], logits[b * CLASS_OUTPUTS + 1]],
+            }
+        })
+        .collect())
+}

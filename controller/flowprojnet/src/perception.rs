@@ -1,0 +1,193 @@
+//! [`Perception`] backed by FlowProjNet on the `flex` CPU backend.
+//!
+//! The controller's cloud may have any size: more points than the network takes are reduced with
+//! farthest point sampling and every input point takes the outputs of its nearest sampled point;
+//! fewer are padded by repetition.
+
+use std::path::Path;
+
+use burn::tensor::Device;
+use flowbot_controller::articulation::ArticulationType;
+use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
+use flowbot_controller::sampling::farthest_point_sampling;
+use rayon::prelude::*;
+
+use crate::config::ModelConfig;
+use crate::inference::{CloudPrediction, predict_batch};
+use crate::input::CloudInput;
+use crate::model::FlowProjNet;
+use crate::weights::{self, WeightsError};
+
+/// FlowProjNet perception.
+pub struct FlowProjNetPerception {
+    model: FlowProjNet,
+    cfg: ModelConfig,
+    device: Device,
+    pool: Option<rayon::ThreadPool>,
+    name: String,
+}
+
+impl std::fmt::Debug for FlowProjNetPerception {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FlowProjNetPerception")
+            .field("cfg", &self.cfg)
+            .field(
+                "threads",
+                &self.pool.as_ref().map(|p| p.current_num_threads()),
+            )
+            .finish()
+    }
+}
+
+impl FlowProjNetPerception {
+    /// Wrap a network (on a device without autodiff).
+    pub fn new(model: FlowProjNet, cfg: ModelConfig) -> Self {
+        FlowProjNetPerception {
+            model,
+            cfg,
+            device: Device::flex(),
+            pool: None,
+            name: "flowprojnet".to_string(),
+        }
+    }
+
+    /// Load weights written by [`weights::save`].
+    pub fn load(file: &Path) -> Result<Self, WeightsError> {
+        let device = Device::flex();
+        let (model, cfg) = weights::load(file, &device)?;
+        Ok(Self::new(model, cfg))
+    }
+
+    /// Run every prediction in a private pool of `threads` threads (1: single-threaded, as on
+    /// board); without it the global rayon pool is used.
+    pub fn with_threads(mut self, threads: usize) -> Result<Self, PerceptionError> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.max(1))
+            .build()
+            .map_err(|e| PerceptionError::Failed(format!("thread pool: {e}")))?;
+        self.pool = Some(pool);
+        Ok(self)
+    }
+
+    /// The network configuration.
+    pub fn config(&self) -> &ModelConfig {
+        &self.cfg
+    }
+
+    /// Load the weights that ship with the project ([`crate::weights::EMBEDDED`]).
+    pub fn embedded() -> Result<Self, WeightsError> {
+        let device = Device::flex();
+        let (model, cfg) = weights::load_embedded(&device)?;
+        Ok(Self::new(model, cfg))
+    }
+
+    /// Predict through a shared reference (the network is read-only), e.g. from several
+    /// evaluation threads at once; [`Perception::predict`] calls this.
+    pub fn predict_shared(
+        &self,
+        input: &PerceptionInput<'_>,
+    ) -> Result<Prediction, PerceptionError> {
+        match &self.pool {
+            Some(pool) => pool.install(|| self.run(input)),
+            None => self.run(input),
+        }
+    }
+
+    fn run(&self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
+        let pts = input.points;
+        if pts.is_empty() {
+            return Err(PerceptionError::NoObservation);
+        }
+        if input.mask.len() != pts.len() {
+            return Err(PerceptionError::Failed(format!(
+                "mask has {} entries, points have {}",
+                input.mask.len(),
+                pts.len()
+            )));
+        }
+        if let Some(i) = pts.iter().position(|p| p.iter().any(|x| !x.is_finite())) {
+            return Err(PerceptionError::Failed(format!(
+                "input point {i} is not finite"
+            )));
+        }
+        let n = self.cfg.num_points;
+        let len = pts.len();
+        let sampled: Vec<usize> = if len > n {
+            farthest_point_sampling(pts, n, 0)
+        } else {
+            (0..n).map(|j| j % len).collect()
+        };
+        let cloud = CloudInput {
+            points: sampled
+                .iter()
+                .map(|&i| [pts[i][0] as f32, pts[i][1] as f32, pts[i][2] as f32])
+                .collect(),
+            mask: sampled.iter().map(|&i| input.mask[i]).collect(),
+            num_valid: len.min(n),
+        };
+        let pred: CloudPrediction = predict_batch(&self.model, &self.cfg, &[cloud], &self.device)
+            .map_err(|e| PerceptionError::Failed(e.to_string()))?
+            .pop()
+            .ok_or_else(|| PerceptionError::Failed("no output".to_string()))?;
+        let source: Vec<usize> = if len > n {
+            nearest_sampled(pts, &sampled)
+        } else {
+            (0..len).collect()
+        };
+        let to64 = |v: &[f32; 3]| [v[0] as f64, v[1] as f64, v[2] as f64];
+        let prediction = Prediction {
+            flow: source.iter().map(|&j| to64(&pred.flow[j])).collect(),
+            projection: source.iter().map(|&j| to64(&pred.projection[j])).collect(),
+            kind: Some(if pred.is_prismatic() {
+                ArticulationType::Prismatic
+            } else {
+                ArticulationType::Revolute
+            }),
+        };
+        prediction.check_finite()?;
+        Ok(prediction)
+    }
+}
+
+/// For every point, the position in `sampled` of its nearest sampled point (a sampled point maps
+/// to itself).
+fn nearest_sampled(points: &[[f64; 3]], sampled: &[usize]) -> Vec<usize> {
+    let s: Vec<[f64; 3]> = sampled.iter().map(|&i| points[i]).collect();
+    points
+        .par_iter()
+        .map(|p| {
+            let mut best = (f64::INFINITY, 0);
+            for (j, q) in s.iter().enumerate() {
+                let d = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                if d < best.0 {
+                    best = (d, j);
+                }
+            }
+            best.1
+        })
+        .collect()
+}
+
+impl Perception for FlowProjNetPerception {
+    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
+        self.predict_shared(input)
+    }
+
+    fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+/// One network shared by many users (evaluation threads): each holds a clone of the `Arc`.
+#[derive(Debug, Clone)]
+pub struct SharedFlowProjNet(pub std::sync::Arc<FlowProjNetPerception>);
+
+impl Perception for SharedFlowProjNet {
+    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
+        self.0.predict_shared(input)
+    }
+
+    fn name(&self) -> &str {
+        &self.0.name
+    }
+}

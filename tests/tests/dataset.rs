@@ -1,0 +1,211 @@
+//! FlowProjNet dataset generation through the real code path: a tiny dataset of benchmark
+//! instances, read back and checked (shapes, masks, labels), resumed and regenerated.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use flowbot_twin::dataset::format::{self, DatasetIndex, JOINT_PRISMATIC, Sample};
+use flowbot_twin::dataset::view::{CameraPose, ViewJitter};
+use flowbot_twin::dataset::{DatasetSplit, GeneratorSettings, generate};
+use flowbot_twin::{SceneConfig, Twin};
+use nalgebra::Vector3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+fn settings(threads: usize) -> GeneratorSettings {
+    GeneratorSettings {
+        samples_per_instance: 3,
+        num_points: 400,
+        seed: 11,
+        splits: vec![DatasetSplit::Train],
+        limit_instances: Some(2),
+        threads,
+        ..GeneratorSettings::default()
+    }
+}
+
+/// Every file under `dir` (relative path → bytes).
+fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
+                out.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    out
+}
+
+fn v(a: [f32; 3]) -> Vector3<f64> {
+    Vector3::new(a[0] as f64, a[1] as f64, a[2] as f64)
+}
+
+/// The labels agree with the stored articulation: feet of the projections lie on the axis, and
+/// the axis recomputed from the labels alone (prismatic: the flow; revolute: Σ f_p × r_p, which
+/// is ω‖r_p‖²/max‖ω × (p − v)‖ per point) is the stored one, opening sign included.
+fn check_labels(s: &Sample) {
+    let a = v(s.axis);
+    let o = v(s.origin);
+    let mut sum = Vector3::zeros();
+    for i in 0..s.num_points() {
+        if s.mask[i] == 0 {
+            assert_eq!(s.flow[i], [0.0; 3], "flow off the part at point {i}");
+            assert_eq!(s.projection[i], [0.0; 3], "projection off the part at {i}");
+            continue;
+        }
+        let (p, f, r) = (v(s.points[i]), v(s.flow[i]), v(s.projection[i]));
+        let off_axis = (p + r - o).cross(&a).norm();
+        assert!(
+            off_axis < 1e-4,
+            "foot of point {i} is {off_axis:.2e} m off the axis"
+        );
+        if s.joint_type == JOINT_PRISMATIC {
+            assert!((f - a).norm() < 1e-6, "prismatic flow {f:?} vs axis {a:?}");
+        } else {
+            assert!(
+                f.dot(&a).abs() < 1e-4,
+                "revolute flow along the axis at {i}"
+            );
+            assert!(f.norm() <= 1.0 + 1e-5, "flow longer than 1 at {i}");
+            sum += f.cross(&r);
+        }
+    }
+    if s.joint_type != JOINT_PRISMATIC {
+        let angle = sum.normalize().dot(&a).clamp(-1.0, 1.0).acos().to_degrees();
+        assert!(angle < 0.1, "axis from the labels is {angle:.3}° off");
+    }
+}
+
+#[test]
+fn when_a_tiny_dataset_is_generated_expect_valid_labels_resume_without_writes_and_identical_reruns()
+{
+    let a = common::TempDir::new("dataset-a");
+    let b = common::TempDir::new("dataset-b");
+    let report = generate(&a.0, &settings(2), &|_| {}).unwrap();
+    assert_eq!(report.instances.len(), 2);
+    assert_eq!(report.failures().count(), 0);
+    let ids: Vec<&str> = report
+        .instances
+        .iter()
+        .map(|o| o.instance.id.as_str())
+        .collect();
+    // Round-robin over categories: the first instance of the first two training categories.
+    assert_eq!(ids, ["stapler-0000", "trash_can-0000"]);
+
+    let index = format::read_index(&a.0).unwrap();
+    assert_eq!(index.num_points, 400);
+    assert_eq!(index.seed, 11);
+    assert_eq!(index.instances.len(), 552);
+    assert_eq!(index.shards_of("train").count(), 2);
+    assert_eq!(index.shards_of("val").count(), 0);
+    let mut total = 0;
+    for shard in &index.shards {
+        let samples = format::read_shard(&DatasetIndex::shard_path(&a.0, shard)).unwrap();
+        assert_eq!(samples.len(), shard.samples, "{}", shard.file);
+        // Every attempted sample is either in the shard or counted as skipped.
+        let outcome = report
+            .instances
+            .iter()
+            .find(|o| {
+                shard
+                    .file
+                    .ends_with(&format!("/{}.safetensors", o.instance.id))
+            })
+            .unwrap();
+        assert_eq!(outcome.stats.samples, samples.len());
+        assert_eq!(outcome.stats.failed, 0);
+        assert_eq!(outcome.stats.samples + outcome.stats.skipped_few_points, 3);
+        assert!(
+            samples.len() >= 2,
+            "{}: {} samples",
+            shard.file,
+            samples.len()
+        );
+        total += samples.len();
+        for s in &samples {
+            let info = &index.instances[s.instance as usize];
+            assert_eq!(shard.file, format!("train/{}.safetensors", info.id));
+            assert_eq!(s.joint_type, info.joint_type);
+            assert_eq!(s.num_points(), 400);
+            assert_eq!(s.mask.len(), 400);
+            assert!(s.num_valid as usize <= 400 && s.num_valid > 0);
+            assert!(s.part_points() >= 20, "{} part points", s.part_points());
+            assert!(s.mask.contains(&0), "only part points in {}", info.id);
+            assert!((0.0..=1.0).contains(&s.joint_fraction));
+            s.validate().unwrap();
+            check_labels(s);
+        }
+        // Openings and camera positions differ between the samples of an instance.
+        assert_ne!(samples[0].joint_fraction, samples[1].joint_fraction);
+        assert_ne!(samples[0].camera_position, samples[1].camera_position);
+    }
+    assert_eq!(total, index.samples_in("train"));
+    assert!(total >= 4, "{total} samples");
+
+    // The stored axis is the simulator's joint axis times the opening sign.
+    let first = format::read_shard(&a.0.join("train/stapler-0000.safetensors")).unwrap();
+    let twin = Twin::new(&SceneConfig::for_instance("stapler-0000").unwrap()).unwrap();
+    let truth = twin.articulation_axis(twin.target_part());
+    let expected = Vector3::from(truth.axis).normalize() * truth.opening_sign;
+    assert!((v(first[0].axis) - expected).norm() < 1e-6);
+
+    // Resuming writes nothing: every shard is kept, every file is the same.
+    let before = files(&a.0);
+    let stamp = |f: &str| std::fs::metadata(a.0.join(f)).unwrap().modified().unwrap();
+    let t_shard = stamp("train/stapler-0000.safetensors");
+    let again = generate(&a.0, &settings(2), &|_| {}).unwrap();
+    assert!(again.instances.iter().all(|o| o.resumed));
+    assert_eq!(again.fresh_samples().0, 0);
+    assert_eq!(files(&a.0), before);
+    assert_eq!(stamp("train/stapler-0000.safetensors"), t_shard);
+
+    // The same seed on one thread gives the same bytes.
+    generate(&b.0, &settings(1), &|_| {}).unwrap();
+    assert_eq!(files(&b.0), before);
+
+    // A truncated shard is regenerated, identically.
+    let victim = a.0.join("train/trash_can-0000.safetensors");
+    let bytes = std::fs::read(&victim).unwrap();
+    std::fs::write(&victim, &bytes[..bytes.len() / 2]).unwrap();
+    let repaired = generate(&a.0, &settings(2), &|_| {}).unwrap();
+    assert_eq!(repaired.instances.iter().filter(|o| o.resumed).count(), 1);
+    assert_eq!(files(&a.0), before);
+
+    // Other settings in the same folder are refused.
+    let mut other = settings(1);
+    other.seed = 12;
+    let e = generate(&a.0, &other, &|_| {}).unwrap_err();
+    assert!(e.to_string().contains("seed"), "{e}");
+}
+
+#[test]
+fn when_the_camera_is_moved_to_its_configured_pose_expect_the_same_camera_frame() {
+    let mut twin = Twin::new(&SceneConfig::for_instance("microwave-0000").unwrap()).unwrap();
+    twin.forward().unwrap();
+    let (p0, r0) = twin.camera_pose();
+    CameraPose::of(&twin.config().camera).apply(&mut twin);
+    twin.forward().unwrap();
+    let (p1, r1) = twin.camera_pose();
+    assert!((p0 - p1).norm() < 1e-9);
+    assert!((r0 - r1).norm() < 1e-6, "{r0} vs {r1}");
+    // A drawn pose looks at the jittered point: the optical axis (−z) passes through it.
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let base = CameraPose::of(&twin.config().camera);
+    let pose = ViewJitter::default().draw(&base, &mut rng);
+    assert_ne!(pose, base);
+    pose.apply(&mut twin);
+    twin.forward().unwrap();
+    let (p, r) = twin.camera_pose();
+    let to_target = (Vector3::from(pose.look_at_m) - p).normalize();
+    let look = -r.column(2);
+    assert!((look - to_target).norm() < 1e-6);
+    assert!((p - Vector3::from(pose.position_m)).norm() < 1e-9);
+}

@@ -1,0 +1,130 @@
+//! `flowbot dataset`: FlowProjNet training data from the benchmark (parallel, resumable).
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use clap::Args;
+use flowbot_twin::dataset::{DatasetSplit, GeneratorSettings, generate};
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Generate the FlowProjNet dataset: per benchmark instance, observations from random joint
+/// openings and camera poses around the default view, with part masks and Articulation Flow /
+/// Projection labels.
+///
+/// Writes OUT/<split>/<instance>.safetensors (one shard per instance) and OUT/index.json (see
+/// `flowbot_flowprojnet::dataset` for the format). A rerun keeps the shards that are already
+/// there and valid, so an interrupted run continues where it stopped.
+#[derive(Debug, Args)]
+pub struct DatasetCmd {
+    /// Output folder.
+    #[arg(long, short)]
+    out: PathBuf,
+    /// Samples attempted per instance.
+    #[arg(long, default_value_t = 100)]
+    samples_per_instance: usize,
+    /// Points per sample (farthest point sampling; fewer visible points are padded).
+    #[arg(long, default_value_t = 1200)]
+    points: usize,
+    /// Seed of every random choice (openings, camera poses).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Splits to generate (comma separated): train, val, test.
+    #[arg(long, value_delimiter = ',', default_value = "train,val,test")]
+    splits: Vec<String>,
+    /// At most this many instances per split, taken round-robin over its categories (quick runs).
+    #[arg(long, value_name = "N")]
+    limit_instances: Option<usize>,
+    /// Worker threads, one compiled scene each (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Skip samples whose target part shows fewer points than this.
+    #[arg(long, default_value_t = 20)]
+    min_part_points: usize,
+}
+
+impl DatasetCmd {
+    /// Run the command.
+    pub fn run(self) -> Result<()> {
+        let mut splits = Vec::new();
+        for s in &self.splits {
+            let split = DatasetSplit::from_name(s.trim())
+                .with_context(|| format!("--splits: unknown split '{s}' (train, val, test)"))?;
+            if !splits.contains(&split) {
+                splits.push(split);
+            }
+        }
+        let settings = GeneratorSettings {
+            samples_per_instance: self.samples_per_instance,
+            num_points: self.points,
+            seed: self.seed,
+            splits,
+            limit_instances: self.limit_instances,
+            threads: self.threads,
+            min_part_points: self.min_part_points,
+            ..GeneratorSettings::default()
+        };
+        let table = flowbot_twin::dataset::instance_table();
+        let planned = flowbot_twin::dataset::plan(&settings, &table).len();
+        let bar = ProgressBar::new((planned * settings.samples_per_instance) as u64);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} samples, {per_sec}, {elapsed} elapsed, eta {eta}",
+            )
+            .context("progress bar template")?,
+        );
+        let report = generate(&self.out, &settings, &|n| bar.inc(n))
+            .with_context(|| format!("generating the dataset in {}", self.out.display()))?;
+        bar.finish();
+
+        println!(
+            "{:<6} {:<18} {:>9} {:>8} {:>13} {:>7}",
+            "split", "category", "instances", "samples", "skipped (<pts)", "failed"
+        );
+        let mut per_split =
+            std::collections::BTreeMap::<DatasetSplit, (usize, usize, usize)>::new();
+        for ((split, category), (n, s)) in report.by_category() {
+            println!(
+                "{:<6} {:<18} {:>9} {:>8} {:>13} {:>7}",
+                split.name(),
+                category,
+                n,
+                s.samples,
+                s.skipped_few_points,
+                s.failed
+            );
+            let e = per_split.entry(split).or_default();
+            e.0 += s.samples;
+            e.1 += s.skipped_few_points;
+            e.2 += s.failed;
+        }
+        for (split, (samples, skipped, failed)) in &per_split {
+            println!(
+                "{}: {samples} samples ({skipped} skipped for too few part points, {failed} failed)",
+                split.name()
+            );
+        }
+        let resumed = report.instances.iter().filter(|o| o.resumed).count();
+        let (fresh, work_s) = report.fresh_samples();
+        println!(
+            "{} instances ({resumed} kept from an earlier run), {fresh} samples generated in {:.1} s wall ({:.1} samples/s; {:.1} s of worker time), {:.1} MB on disk in {}",
+            report.instances.len(),
+            report.wall_s,
+            fresh as f64 / report.wall_s.max(1e-9),
+            work_s,
+            report.bytes_on_disk as f64 / 1e6,
+            self.out.display()
+        );
+        let failures: Vec<_> = report.failures().collect();
+        if !failures.is_empty() {
+            for f in &failures {
+                eprintln!(
+                    "{}: {}",
+                    f.instance.id,
+                    f.error.as_deref().unwrap_or_default()
+                );
+            }
+            bail!("{} instances failed (listed above)", failures.len());
+        }
+        Ok(())
+    }
+}

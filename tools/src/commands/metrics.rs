@@ -1,0 +1,115 @@
+//! `flowbot metrics`: FlowProjNet accuracy per category on a dataset split.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::Args;
+use flowbot_controller::articulation::InferenceConfig;
+use flowbot_flowprojnet::burn::tensor::Device;
+use flowbot_flowprojnet::inference::predict_batch;
+use flowbot_flowprojnet::input::CloudInput;
+use flowbot_flowprojnet::metrics::{
+    MetricsSummary, SampleMetrics, markdown_table, sample_metrics, summarise,
+};
+use flowbot_flowprojnet::weights;
+use rayon::prelude::*;
+
+use crate::training::data;
+
+/// Evaluate FlowProjNet weights on a split.
+#[derive(Debug, Args)]
+pub struct MetricsCmd {
+    /// Dataset folder (with index.json).
+    #[arg(long, value_name = "DIR")]
+    data: PathBuf,
+    /// Weights file (flowprojnet.safetensors).
+    #[arg(long, value_name = "FILE")]
+    weights: PathBuf,
+    /// Split: val (novel instances of the training categories) or test (held-out categories).
+    #[arg(long, default_value = "val", value_parser = ["train", "val", "test"])]
+    split: String,
+    /// Clouds per forward pass.
+    #[arg(long, default_value_t = 16)]
+    batch: usize,
+    /// Output folder for metrics_<split>.{json,md} (default: the weights' folder).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+impl MetricsCmd {
+    /// Run the command.
+    pub fn run(self) -> Result<()> {
+        let device = Device::flex();
+        let (model, cfg) = weights::load(&self.weights, &device)?;
+        let index = data::index(&self.data)?;
+        if index.num_points != cfg.num_points {
+            anyhow::bail!(
+                "dataset has {} points per sample, the weights {} were trained on {}",
+                index.num_points,
+                self.weights.display(),
+                cfg.num_points
+            );
+        }
+        let split = data::load_split(&self.data, &index, &self.split)?;
+        if split.clouds.is_empty() {
+            anyhow::bail!("split {} of {} is empty", self.split, self.data.display());
+        }
+        let inference = InferenceConfig::default();
+        let mut per_sample: Vec<SampleMetrics> = Vec::with_capacity(split.clouds.len());
+        for chunk in split.clouds.chunks(self.batch.max(1)) {
+            let inputs: Vec<CloudInput> = chunk.iter().map(|c| c.input.clone()).collect();
+            let preds = predict_batch(&model, &cfg, &inputs, &device)?;
+            let m: Vec<SampleMetrics> = chunk
+                .par_iter()
+                .zip(preds.par_iter())
+                .map(|(c, p)| sample_metrics(c, p, &inference))
+                .collect();
+            per_sample.extend(m);
+        }
+        let mut by_cat: BTreeMap<String, Vec<SampleMetrics>> = BTreeMap::new();
+        for (m, &inst) in per_sample.iter().zip(&split.instances) {
+            by_cat
+                .entry(data::category(&index, inst).to_string())
+                .or_default()
+                .push(*m);
+        }
+        let mut rows: Vec<(String, MetricsSummary)> = by_cat
+            .iter()
+            .map(|(k, v)| (k.clone(), summarise(v)))
+            .collect();
+        for (name, revolute) in [("(revolute)", true), ("(prismatic)", false)] {
+            let v: Vec<SampleMetrics> = per_sample
+                .iter()
+                .filter(|m| m.revolute == revolute)
+                .copied()
+                .collect();
+            if !v.is_empty() {
+                rows.push((name.to_string(), summarise(&v)));
+            }
+        }
+        rows.push(("all".to_string(), summarise(&per_sample)));
+        let table = markdown_table(&rows);
+        println!("{table}");
+        let out = self.out.clone().unwrap_or_else(|| {
+            self.weights
+                .parent()
+                .map(|p| p.to_path_buf())
+                .unwrap_or_default()
+        });
+        std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+        let json = serde_json::json!({
+            "split": self.split,
+            "data": self.data.display().to_string(),
+            "weights": self.weights.display().to_string(),
+            "categories": rows.iter().map(|(k, v)| (k.clone(), serde_json::to_value(v).unwrap_or_default())).collect::<serde_json::Map<_, _>>(),
+        });
+        let jp = out.join(format!("metrics_{}.json", self.split));
+        std::fs::write(&jp, serde_json::to_vec_pretty(&json)?)
+            .with_context(|| format!("writing {}", jp.display()))?;
+        let mp = out.join(format!("metrics_{}.md", self.split));
+        std::fs::write(&mp, &table).with_context(|| format!("writing {}", mp.display()))?;
+        eprintln!("wrote {} and {}", jp.display(), mp.display());
+        Ok(())
+    }
+}
