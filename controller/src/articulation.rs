@@ -132,7 +132,9 @@ pub enum InferenceError {
     InconsistentAxis,
 }
 
-fn median(v: &mut [f64]) -> f64 {
+/// Median of `v` (sorted in place); the mean of the middle two for an even count. `v` must not
+/// be empty.
+pub fn median(v: &mut [f64]) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     let n = v.len();
     if n % 2 == 1 {

@@ -303,12 +303,18 @@ pub fn placement(motion: Motion) -> ([f64; 3], f64) {
 }
 
 /// [`placement`] with the per-category exceptions found by
-/// `cargo run --release -p flowbot-tools --example category_placement`: the room door's wide leaf
-/// and the refrigerator's tall door need the object turned further (yaw −0.9 rad) so that their
-/// sweep clears the robot's pedestal.
+/// `cargo run --release -p flowbot-tools --example category_placement` (objects/README.md lists
+/// each with its measured success): the refrigerator's tall door and the room door's wide leaf
+/// need the object turned further so that their sweep clears the robot's pedestal and arm; the
+/// toilet faces the robot so the arm does not cross the cistern; the dishwasher stands higher
+/// and the switch turns further so that the wrist stays within its limits.
 pub fn category_placement(category: Category, motion: Motion) -> ([f64; 3], f64) {
     match category {
-        Category::Door | Category::Refrigerator => ([0.92, -0.26, 1.00], -0.9),
+        Category::Refrigerator => ([0.92, -0.26, 1.00], -0.9),
+        Category::Door => ([0.92, -0.26, 1.00], -1.2),
+        Category::Toilet => ([0.55, -0.31, 0.55], -0.5),
+        Category::Dishwasher => ([0.86, -0.40, 1.30], -0.3),
+        Category::Switch => ([0.76, -0.47, 0.85], -0.9),
         _ => placement(motion),
     }
 }

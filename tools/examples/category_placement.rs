@@ -2,7 +2,7 @@
 //! N instances for a grid of handle positions (distance from the robot along the default line,
 //! sideways offset, height) and yaws, and prints the success count of each placement.
 //!
-//! `cargo run --release -p flowbot-tools --example category_placement -- box 6 [wide | yaw=1.1,1.6]`
+//! `cargo run --release -p flowbot-tools --example category_placement -- box 6 [wide | yaw=1.1,1.6 | at=0.8,-0.4,0.95,-0.6]`
 
 use flowbot_controller::runtime::ControllerConfig;
 use flowbot_objects::benchmark::{Category, Placement, category_placement};
@@ -50,8 +50,22 @@ fn main() -> anyhow::Result<()> {
     } else {
         vec![yaw0 - 0.3, yaw0, yaw0 + 0.3]
     };
+    // `at=x,y,z,yaw` evaluates that one placement (handle point [m], yaw [rad]) instead of the
+    // grid around the default.
+    let at: Option<Vec<f64>> = args
+        .get(3)
+        .and_then(|a| a.strip_prefix("at="))
+        .map(|l| l.split(',').filter_map(|v| v.parse::<f64>().ok()).collect());
     let mut grid = Vec::new();
-    for (dr, ds) in dirs {
+    if let Some(at) = &at {
+        anyhow::ensure!(at.len() == 4, "at= needs x,y,z,yaw");
+        let r = (base[0] * base[0] + base[1] * base[1]).sqrt();
+        let (ux, uy) = (base[0] / r, base[1] / r);
+        // Express the point in the (along, across) offsets the grid uses.
+        let (dx, dy, dz) = (at[0] - base[0], at[1] - base[1], at[2] - base[2]);
+        grid.push((dx * ux + dy * uy, -dx * uy + dy * ux, dz, at[3]));
+    }
+    for (dr, ds) in dirs.iter().copied().filter(|_| at.is_none()) {
         for dz in &dzs {
             for yaw in &yaws {
                 grid.push((dr, ds, *dz, *yaw));

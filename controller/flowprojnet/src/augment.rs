@@ -1,23 +1,46 @@
-//! Cheap training augmentation: a rotation about the vertical axis through the cloud's centre
-//! (labels rotated with the points) and a small uniform jitter of the points.
+//! Cheap training augmentation: a rotation about the vertical axis through the cloud's centre,
+//! a roll about the camera's line of sight, and a small uniform jitter of the points. Labels
+//! rotate with the points.
+//!
+//! Any rigid rotation of a partial cloud is what a camera moved by that rotation would see, so
+//! both rotations keep the clouds physical. The yaw turns the object under the camera; the view
+//! roll turns the scene about the line from the camera to the cloud's centre, so a side-hinged
+//! door becomes a drop-down or lift-up one and a sideways slide becomes a vertical one while the
+//! same surfaces stay in view.
 
 use rand::Rng;
 
 use crate::cloud::LabelledCloud;
 
-fn rot_z(v: &[f32; 3], c: f32, s: f32) -> [f32; 3] {
-    [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]]
+/// Rotation matrix of `angle_rad` about the unit vector `axis` (Rodrigues).
+fn rotation(axis: [f32; 3], angle_rad: f32) -> [[f32; 3]; 3] {
+    let (s, c) = angle_rad.sin_cos();
+    let t = 1.0 - c;
+    let [x, y, z] = axis;
+    [
+        [c + x * x * t, x * y * t - z * s, x * z * t + y * s],
+        [y * x * t + z * s, c + y * y * t, y * z * t - x * s],
+        [z * x * t - y * s, z * y * t + x * s, c + z * z * t],
+    ]
 }
 
-/// Rotate the cloud by `angle_rad` about the z axis through `centre_m`: points and the axis
-/// origin move; flow, projection and axis direction rotate.
-pub fn rotate_z(cloud: &mut LabelledCloud, angle_rad: f32, centre_m: [f32; 3]) {
-    let (s, c) = angle_rad.sin_cos();
+fn apply(r: &[[f32; 3]; 3], v: &[f32; 3]) -> [f32; 3] {
+    [
+        r[0][0] * v[0] + r[0][1] * v[1] + r[0][2] * v[2],
+        r[1][0] * v[0] + r[1][1] * v[1] + r[1][2] * v[2],
+        r[2][0] * v[0] + r[2][1] * v[1] + r[2][2] * v[2],
+    ]
+}
+
+/// Rotate the cloud by `angle_rad` about the line through `centre_m` along the unit vector
+/// `axis`: points, the joint origin and the camera move; flow, projection and the joint axis
+/// rotate.
+pub fn rotate_about(cloud: &mut LabelledCloud, axis: [f32; 3], angle_rad: f32, centre_m: [f32; 3]) {
+    let r = rotation(axis, angle_rad);
     let about = |p: &[f32; 3]| {
-        let q = rot_z(
+        let q = apply(
+            &r,
             &[p[0] - centre_m[0], p[1] - centre_m[1], p[2] - centre_m[2]],
-            c,
-            s,
         );
         [q[0] + centre_m[0], q[1] + centre_m[1], q[2] + centre_m[2]]
     };
@@ -25,10 +48,16 @@ pub fn rotate_z(cloud: &mut LabelledCloud, angle_rad: f32, centre_m: [f32; 3]) {
         *p = about(p);
     }
     cloud.origin_m = about(&cloud.origin_m);
+    cloud.camera_m = about(&cloud.camera_m);
     for f in cloud.flow.iter_mut().chain(cloud.projection.iter_mut()) {
-        *f = rot_z(f, c, s);
+        *f = apply(&r, f);
     }
-    cloud.axis = rot_z(&cloud.axis, c, s);
+    cloud.axis = apply(&r, &cloud.axis);
+}
+
+/// Rotate the cloud by `angle_rad` about the z axis through `centre_m`.
+pub fn rotate_z(cloud: &mut LabelledCloud, angle_rad: f32, centre_m: [f32; 3]) {
+    rotate_about(cloud, [0.0, 0.0, 1.0], angle_rad, centre_m);
 }
 
 /// Augmentation settings.
@@ -36,6 +65,9 @@ pub fn rotate_z(cloud: &mut LabelledCloud, angle_rad: f32, centre_m: [f32; 3]) {
 pub struct AugmentConfig {
     /// Largest rotation about z either way [rad] (π: any heading).
     pub max_yaw_rad: f32,
+    /// Largest roll about the camera's line of sight either way [rad] (0: off).
+    #[serde(default)]
+    pub max_view_roll_rad: f32,
     /// Half-width of the uniform per-coordinate jitter [m] (labels are left as they are).
     pub jitter_m: f32,
 }
@@ -44,24 +76,48 @@ impl Default for AugmentConfig {
     fn default() -> Self {
         AugmentConfig {
             max_yaw_rad: std::f32::consts::PI,
+            // Off by default: the shipped weights were trained without it (the crate README gives
+            // the measured effect of turning it on).
+            max_view_roll_rad: 0.0,
             jitter_m: 0.002,
         }
     }
 }
 
+/// Mean of the first `num_valid` points.
+fn centre(cloud: &LabelledCloud) -> [f32; 3] {
+    let valid = cloud
+        .input
+        .num_valid
+        .clamp(1, cloud.input.points.len().max(1));
+    let mut c = [0f32; 3];
+    for p in cloud.input.points.iter().take(valid) {
+        for k in 0..3 {
+            c[k] += p[k] / valid as f32;
+        }
+    }
+    c
+}
+
 /// A randomly rotated and jittered copy.
 pub fn augment<R: Rng>(cloud: &LabelledCloud, cfg: &AugmentConfig, rng: &mut R) -> LabelledCloud {
     let mut out = cloud.clone();
+    let c = centre(&out);
     if cfg.max_yaw_rad > 0.0 {
-        let valid = out.input.num_valid.clamp(1, out.input.points.len().max(1));
-        let mut c = [0f32; 3];
-        for p in out.input.points.iter().take(valid) {
-            for k in 0..3 {
-                c[k] += p[k] / valid as f32;
-            }
-        }
         let yaw = rng.random_range(-cfg.max_yaw_rad..=cfg.max_yaw_rad);
         rotate_z(&mut out, yaw, c);
+    }
+    if cfg.max_view_roll_rad > 0.0 {
+        let d = [
+            c[0] - out.camera_m[0],
+            c[1] - out.camera_m[1],
+            c[2] - out.camera_m[2],
+        ];
+        let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let roll = rng.random_range(-cfg.max_view_roll_rad..=cfg.max_view_roll_rad);
+        if n > 1e-6 {
+            rotate_about(&mut out, [d[0] / n, d[1] / n, d[2] / n], roll, c);
+        }
     }
     if cfg.jitter_m > 0.0 {
         for p in &mut out.input.points {
@@ -71,4 +127,87 @@ pub fn augment<R: Rng>(cloud: &LabelledCloud, cfg: &AugmentConfig, rng: &mut R) 
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::input::CloudInput;
+
+    fn cloud() -> LabelledCloud {
+        LabelledCloud {
+            input: CloudInput {
+                points: vec![[1.0, 0.0, 0.0], [1.0, 0.2, 0.1], [0.8, 0.0, 0.3]],
+                mask: vec![true, true, false],
+                num_valid: 3,
+            },
+            flow: vec![[0.0, 1.0, 0.0], [0.0, 0.6, 0.0], [0.0; 3]],
+            projection: vec![[-0.1, 0.0, 0.0], [-0.1, 0.0, 0.0], [0.0; 3]],
+            joint_type: crate::cloud::REVOLUTE,
+            axis: [0.0, 0.0, 1.0],
+            origin_m: [0.9, 0.0, 0.0],
+            camera_m: [-1.0, 0.0, 0.5],
+        }
+    }
+
+    fn dot(a: &[f32; 3], b: &[f32; 3]) -> f32 {
+        a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    }
+
+    #[test]
+    fn when_rolled_about_the_view_expect_the_line_of_sight_and_the_geometry_kept() {
+        use rand::SeedableRng;
+        let before = cloud();
+        let c = centre(&before);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let cfg = AugmentConfig {
+            max_yaw_rad: 0.0,
+            max_view_roll_rad: 3.0,
+            jitter_m: 0.0,
+        };
+        let after = augment(&before, &cfg, &mut rng);
+        assert!(after.axis != before.axis, "a roll happened");
+        // The camera stays on its line of sight through the centre.
+        let los = |cl: &LabelledCloud| {
+            let d = [
+                c[0] - cl.camera_m[0],
+                c[1] - cl.camera_m[1],
+                c[2] - cl.camera_m[2],
+            ];
+            let n = dot(&d, &d).sqrt();
+            [d[0] / n, d[1] / n, d[2] / n]
+        };
+        assert!((dot(&los(&before), &los(&after)) - 1.0).abs() < 1e-5);
+        // Rigid: distances to the joint origin, label lengths and the flow ⟂ axis relation hold.
+        for i in 0..3 {
+            let dist = |cl: &LabelledCloud| {
+                let p = cl.input.points[i];
+                let o = cl.origin_m;
+                ((p[0] - o[0]).powi(2) + (p[1] - o[1]).powi(2) + (p[2] - o[2]).powi(2)).sqrt()
+            };
+            assert!((dist(&before) - dist(&after)).abs() < 1e-5);
+            assert!(
+                (dot(&before.flow[i], &before.flow[i]) - dot(&after.flow[i], &after.flow[i])).abs()
+                    < 1e-6
+            );
+            assert!(dot(&after.flow[i], &after.axis).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn when_rolled_a_quarter_turn_expect_a_vertical_hinge_to_lie_flat() {
+        let mut c = cloud();
+        c.camera_m = [-1.0, 0.0, 0.0];
+        let centre_m = [0.0, 0.0, 0.0];
+        rotate_about(
+            &mut c,
+            [1.0, 0.0, 0.0],
+            std::f32::consts::FRAC_PI_2,
+            centre_m,
+        );
+        assert!(c.axis[2].abs() < 1e-6, "axis {:?}", c.axis);
+        assert!((c.axis[1].abs() - 1.0).abs() < 1e-6, "axis {:?}", c.axis);
+        let d = [c.camera_m[0] + 1.0, c.camera_m[1], c.camera_m[2]];
+        assert!(dot(&d, &d) < 1e-10, "camera {:?}", c.camera_m);
+    }
 }

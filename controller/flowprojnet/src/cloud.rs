@@ -23,6 +23,9 @@ pub struct LabelledCloud {
     pub axis: [f32; 3],
     /// A point on the joint axis (world frame) [m].
     pub origin_m: [f32; 3],
+    /// Centre of the camera that saw the cloud (world frame) [m]; the view-roll augmentation
+    /// turns the cloud about the line from here to the cloud's centre.
+    pub camera_m: [f32; 3],
 }
 
 impl LabelledCloud {
@@ -46,6 +49,7 @@ impl From<&crate::dataset::Sample> for LabelledCloud {
             joint_type: s.joint_type,
             axis: s.axis,
             origin_m: s.origin,
+            camera_m: s.camera_position,
         }
     }
 }

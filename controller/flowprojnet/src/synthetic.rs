@@ -134,6 +134,7 @@ pub fn cabinet<R: Rng>(rng: &mut R, n: usize, prismatic: bool) -> LabelledCloud 
         joint_type: if prismatic { PRISMATIC } else { REVOLUTE },
         axis,
         origin_m: origin,
+        camera_m: [-2.0, 0.0, 1.0],
     };
     let yaw = rng.random_range(-3.1f32..3.1);
     crate::augment::rotate_z(&mut cloud, yaw, [0.0; 3]);
@@ -149,6 +150,7 @@ pub fn cabinet<R: Rng>(rng: &mut R, n: usize, prismatic: bool) -> LabelledCloud 
     }
     for k in 0..3 {
         cloud.origin_m[k] += shift[k];
+        cloud.camera_m[k] += shift[k];
     }
     cloud
 }

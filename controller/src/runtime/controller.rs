@@ -773,17 +773,18 @@ impl Controller {
         let cam = Vector3::from(input.camera_position);
         // A revolute part's handle runs along its hinge: the inferred axis is the fallback for
         // the bar direction when the handle points do not show it.
+        // The same estimate scores every grasp candidate's articulation path below.
+        let estimate = infer(
+            input.points,
+            &pred.flow,
+            &pred.projection,
+            input.mask,
+            kind,
+            &self.cfg.inference,
+        )
+        .ok();
         let axis_hint = match kind {
-            ArticulationType::Revolute => infer(
-                input.points,
-                &pred.flow,
-                &pred.projection,
-                input.mask,
-                kind,
-                &self.cfg.inference,
-            )
-            .ok()
-            .map(|e| e.axis),
+            ArticulationType::Revolute => estimate.as_ref().map(|e| e.axis),
             ArticulationType::Prismatic => None,
         };
         let grasp = match select_contact_with_hint(
@@ -892,7 +893,7 @@ impl Controller {
                 if !reached {
                     continue;
                 }
-                let steps = self.feasible_steps(&g, &q_grasp, kind, pred, input);
+                let steps = self.feasible_steps(&g, &q_grasp, kind, estimate.as_ref(), input);
                 let margin = (0..DOF)
                     .map(|i| {
                         (q_grasp[i] - lim.position_min_rad[i])
@@ -976,20 +977,13 @@ impl Controller {
         g: &GraspCandidate,
         q_grasp: &[f64; DOF],
         kind: ArticulationType,
-        pred: &Prediction,
+        estimate: Option<&ArticulationEstimate>,
         input: &PerceptionInput<'_>,
     ) -> usize {
         let rot = g.rotation();
-        let path = match infer(
-            input.points,
-            &pred.flow,
-            &pred.projection,
-            input.mask,
-            kind,
-            &self.cfg.inference,
-        ) {
-            Ok(est) => self.articulation_path(&est, &g.grasp_point, &rot, self.total_steps(kind)),
-            Err(_) => return 0,
+        let path = match estimate {
+            Some(est) => self.articulation_path(est, &g.grasp_point, &rot, self.total_steps(kind)),
+            None => return 0,
         };
         // Where the gripper would run into the rest of the object (a toilet's cistern behind a
         // lid, a cabinet's frame) the path ends there.

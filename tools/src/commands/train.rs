@@ -46,9 +46,14 @@ pub struct TrainCmd {
     /// Validation clouds evaluated per epoch.
     #[arg(long, default_value_t = 512)]
     val_max: usize,
-    /// Turn off augmentation (rotation about z, 2 mm jitter).
+    /// Turn off augmentation (rotation about z, optional roll about the line of sight, 2 mm
+    /// jitter).
     #[arg(long)]
     no_augment: bool,
+    /// Largest roll about the camera's line of sight either way [deg] (0: yaw and jitter only,
+    /// the shipped weights' recipe).
+    #[arg(long, default_value_t = 0.0, value_parser = parse_roll_deg)]
+    max_view_roll_deg: f32,
     /// Network configuration (JSON); default: the built-in one.
     #[arg(long, value_name = "FILE")]
     model_config: Option<PathBuf>,
@@ -96,7 +101,10 @@ impl TrainCmd {
             max_minutes: self.max_minutes,
             threads,
             val_max: self.val_max,
-            augment: (!self.no_augment).then(AugmentConfig::default),
+            augment: (!self.no_augment).then(|| AugmentConfig {
+                max_view_roll_rad: self.max_view_roll_deg.to_radians(),
+                ..AugmentConfig::default()
+            }),
             model,
             projection_weight: self.projection_weight,
             weighting: if self.uniform_point_weights {
@@ -122,4 +130,15 @@ impl TrainCmd {
         );
         Ok(())
     }
+}
+
+/// `--max-view-roll-deg`: a finite angle in [0, 180].
+fn parse_roll_deg(s: &str) -> Result<f32, String> {
+    let v: f32 = s
+        .parse()
+        .map_err(|e| format!("--max-view-roll-deg: {s:?} is not a number ({e})"))?;
+    if !(0.0..=180.0).contains(&v) {
+        return Err(format!("--max-view-roll-deg: {v} is outside [0, 180]"));
+    }
+    Ok(v)
 }
