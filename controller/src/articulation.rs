@@ -386,3 +386,118 @@ fn infer_revolute(
         inlier_fraction: inliers as f64 / used.len() as f64,
     })
 }
+
+/// Move a revolute estimate's origin so that the radius at `at` is perpendicular to the flow
+/// predicted there.
+///
+/// The origin `p + r̃` aggregated over the whole part inherits the projection errors of every
+/// point, and a few degrees of error in the mean can put the axis centimetres in front of or
+/// behind the part's plane; the first step of the arc then pulls the handle sideways. The flow
+/// near the grasp is what the gripper follows first, so this removes the component of
+/// `origin − p̄` along `f̄` (the mean position and mean flow direction, made perpendicular to the
+/// axis, of the `k` masked points nearest `at`). With exact labels the component is already
+/// zero. Prismatic estimates, `k = 0`, and neighbourhoods without usable flow are returned
+/// unchanged.
+pub fn align_origin_to_local_flow(
+    est: &ArticulationEstimate,
+    points: &[[f64; 3]],
+    flow: &[[f64; 3]],
+    mask: &[bool],
+    at: &Vector3<f64>,
+    k: usize,
+) -> ArticulationEstimate {
+    if est.kind != ArticulationType::Revolute || k == 0 {
+        return *est;
+    }
+    let n = points.len().min(flow.len()).min(mask.len());
+    let mut near: Vec<(f64, usize)> = (0..n)
+        .filter(|&i| mask[i])
+        .map(|i| ((Vector3::from(points[i]) - at).norm_squared(), i))
+        .filter(|(d, _)| d.is_finite())
+        .collect();
+    near.sort_by(|a, b| a.0.total_cmp(&b.0));
+    near.truncate(k);
+    let w = est.axis;
+    let mut f_sum = Vector3::zeros();
+    let mut p_sum = Vector3::zeros();
+    let mut used = 0usize;
+    for &(_, i) in &near {
+        let f = Vector3::from(flow[i]);
+        let f_perp = f - w * f.dot(&w);
+        if let Some(u) = f_perp.try_normalize(1e-9) {
+            f_sum += u;
+            p_sum += Vector3::from(points[i]);
+            used += 1;
+        }
+    }
+    let Some(f_hat) = f_sum.try_normalize(1e-9) else {
+        return *est;
+    };
+    let p_bar = p_sum / used as f64;
+    let origin = est.origin - f_hat * (est.origin - p_bar).dot(&f_hat);
+    ArticulationEstimate { origin, ..*est }
+}
+
+#[cfg(test)]
+mod local_flow_tests {
+    use super::*;
+
+    /// A door in the plane x = 0.5 (y from 0 to 0.6), hinged about z at (0.5, 0): flow along
+    /// −x, growing with the distance from the hinge.
+    fn door() -> (Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<bool>) {
+        let mut p = Vec::new();
+        let mut f = Vec::new();
+        for i in 0..30 {
+            for j in 0..10 {
+                let y = 0.02 * i as f64;
+                p.push([0.5, y, 0.8 + 0.05 * j as f64]);
+                f.push([-y / 0.6, 0.0, 0.0]);
+            }
+        }
+        let m = vec![true; p.len()];
+        (p, f, m)
+    }
+
+    fn est(origin: [f64; 3]) -> ArticulationEstimate {
+        ArticulationEstimate {
+            kind: ArticulationType::Revolute,
+            axis: Vector3::new(0.0, 0.0, 1.0),
+            origin: Vector3::from(origin),
+            points_used: 300,
+            inlier_fraction: 1.0,
+        }
+    }
+
+    #[test]
+    fn when_the_origin_is_off_the_door_plane_expect_it_moved_back_onto_it() {
+        let (p, f, m) = door();
+        let e = est([0.58, 0.03, 1.0]);
+        let a = align_origin_to_local_flow(&e, &p, &f, &m, &Vector3::new(0.5, 0.55, 1.0), 16);
+        assert!((a.origin.x - 0.5).abs() < 1e-9, "{:?}", a.origin);
+        // The component along the door (and along the axis) is left alone.
+        assert!((a.origin.y - 0.03).abs() < 1e-9 && (a.origin.z - 1.0).abs() < 1e-9);
+        assert_eq!(a.axis, e.axis);
+    }
+
+    #[test]
+    fn when_the_origin_is_exact_or_k_is_zero_expect_no_change() {
+        let (p, f, m) = door();
+        let e = est([0.5, 0.0, 1.0]);
+        let at = Vector3::new(0.5, 0.55, 1.0);
+        assert_eq!(
+            align_origin_to_local_flow(&e, &p, &f, &m, &at, 16).origin,
+            e.origin
+        );
+        let off = est([0.6, 0.0, 1.0]);
+        assert_eq!(align_origin_to_local_flow(&off, &p, &f, &m, &at, 0), off);
+    }
+
+    #[test]
+    fn when_the_neighbourhood_has_no_flow_expect_no_change() {
+        let (p, _, m) = door();
+        let zero = vec![[0.0; 3]; p.len()];
+        let e = est([0.6, 0.0, 1.0]);
+        let at = Vector3::new(0.5, 0.3, 1.0);
+        assert_eq!(align_origin_to_local_flow(&e, &p, &zero, &m, &at, 16), e);
+    }
+}

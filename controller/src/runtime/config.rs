@@ -130,6 +130,10 @@ pub struct ControllerConfig {
     pub path_limit_fraction: f64,
     /// Inference settings.
     pub inference: InferenceConfig,
+    /// FlowBot++ only: align the revolute origin with the mean flow of this many masked points
+    /// nearest the grasp (`articulation::align_origin_to_local_flow`; 0: the paper's origin as
+    /// aggregated over the part).
+    pub local_flow_origin_k: usize,
     /// Contact selection.
     pub contact: ContactConfig,
     /// IK.
@@ -148,6 +152,7 @@ impl Default for ControllerConfig {
             rate_hz: 1000.0,
             policy: Policy::FlowbotPp,
             horizon_steps: 7,
+            local_flow_origin_k: 16,
             revolute_step_rad: 5f64.to_radians(),
             prismatic_step_m: 0.02,
             goal_angle_rad: 100f64.to_radians(),

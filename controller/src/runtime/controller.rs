@@ -803,6 +803,7 @@ impl Controller {
                 return Err(r);
             }
         };
+        let estimate = estimate.map(|e| self.local_origin(&e, input, pred, &grasp.grasp_point));
         // Seeds for the pre-grasp IK: current, named poses, a spread over the ranges.
         let mut seeds: Vec<[f64; DOF]> = vec![state.position_rad];
         seeds.extend(
@@ -1062,6 +1063,28 @@ impl Controller {
         path.len()
     }
 
+    /// FlowBot++ with `local_flow_origin_k > 0`: the estimate with its origin aligned to the flow
+    /// near `at`; otherwise the estimate as it is.
+    fn local_origin(
+        &self,
+        est: &ArticulationEstimate,
+        input: &PerceptionInput<'_>,
+        pred: &Prediction,
+        at: &Vector3<f64>,
+    ) -> ArticulationEstimate {
+        if self.cfg.policy != Policy::FlowbotPp {
+            return *est;
+        }
+        crate::articulation::align_origin_to_local_flow(
+            est,
+            input.points,
+            &pred.flow,
+            input.mask,
+            at,
+            self.cfg.local_flow_origin_k,
+        )
+    }
+
     fn total_steps(&self, kind: ArticulationType) -> usize {
         match kind {
             ArticulationType::Revolute => {
@@ -1141,6 +1164,7 @@ impl Controller {
                         return Err(r);
                     }
                 };
+                let est = self.local_origin(&est, input, pred, &p);
                 let k_total = self.total_steps(kind);
                 let h = if self.cfg.policy == Policy::OpenLoop {
                     k_total
