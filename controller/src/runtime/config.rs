@@ -152,7 +152,7 @@ impl Default for ControllerConfig {
             rate_hz: 1000.0,
             policy: Policy::FlowbotPp,
             horizon_steps: 7,
-            local_flow_origin_k: 16,
+            local_flow_origin_k: 0,
             revolute_step_rad: 5f64.to_radians(),
             prismatic_step_m: 0.02,
             goal_angle_rad: 100f64.to_radians(),
