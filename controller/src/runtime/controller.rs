@@ -771,8 +771,6 @@ impl Controller {
             .forward(&state.position_rad)
             .map_err(|_| Reflex::NotFinite { field: 0, joint: 0 })?;
         let cam = Vector3::from(input.camera_position);
-        // A revolute part's handle runs along its hinge: the inferred axis is the fallback for
-        // the bar direction when the handle points do not show it.
         // The same estimate scores every grasp candidate's articulation path below.
         let estimate = infer(
             input.points,
@@ -783,6 +781,8 @@ impl Controller {
             &self.cfg.inference,
         )
         .ok();
+        // A revolute part's handle runs along its hinge: the inferred axis is the fallback for
+        // the bar direction when the handle points do not show it.
         let axis_hint = match kind {
             ArticulationType::Revolute => estimate.as_ref().map(|e| e.axis),
             ArticulationType::Prismatic => None,
