@@ -14,6 +14,20 @@ fn tmp(tag: &str) -> PathBuf {
     p
 }
 
+/// Fail with the command's stderr unless it exited successfully.
+fn assert_ok(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// The `summary.json` a command wrote into `dir`.
+fn read_summary(dir: &std::path::Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap()
+}
+
 #[test]
 fn when_help_is_asked_for_any_subcommand_expect_usage_text() {
     for sub in [
@@ -40,11 +54,7 @@ fn when_observe_runs_on_the_default_scene_expect_png_ply_and_summary() {
         .arg(&dir)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     for f in [
         "depth.png",
         "depth_preview.png",
@@ -57,8 +67,7 @@ fn when_observe_runs_on_the_default_scene_expect_png_ply_and_summary() {
     }
     let png = std::fs::read(dir.join("depth.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
-    let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    let summary: serde_json::Value = read_summary(&dir);
     assert_eq!(summary["points"], 2048);
     assert_eq!(summary["target"]["part"], "door");
     assert!(summary["target"]["masked_points"].as_u64().unwrap() > 100);
@@ -83,11 +92,7 @@ fn when_scene_is_written_expect_mjcf_that_names_robot_object_and_camera() {
         .arg(&file)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let xml = std::fs::read_to_string(&file).unwrap();
     for needle in [
         "right_j6",
@@ -132,13 +137,8 @@ fn when_run_executes_one_episode_expect_trace_replans_and_summary() {
         .arg(&dir)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_ok(&out);
+    let summary: serde_json::Value = read_summary(&dir);
     assert_eq!(summary["metrics"]["success"], true, "{summary}");
     assert_eq!(summary["perception"], "oracle", "{summary}");
     let trace = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
@@ -206,13 +206,8 @@ fn when_run_uses_the_default_perception_expect_the_shipped_network_to_drive_the_
         .arg(&dir)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_ok(&out);
+    let summary: serde_json::Value = read_summary(&dir);
     assert_eq!(summary["perception"], "learned", "{summary}");
     assert_eq!(summary["metrics"]["limit_violations"], 0, "{summary}");
     let replans: serde_json::Value =
