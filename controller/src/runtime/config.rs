@@ -134,6 +134,9 @@ pub struct ControllerConfig {
     /// nearest the grasp (`articulation::align_origin_to_local_flow`; 0: the paper's origin as
     /// aggregated over the part).
     pub local_flow_origin_k: usize,
+    /// At the end of reach, how many shorter final segments (3/4, 1/2 or 1/4 of the first
+    /// step, whichever is reachable) the controller may still execute before it releases.
+    pub reach_creep_segments: usize,
     /// Contact selection.
     pub contact: ContactConfig,
     /// IK.
@@ -153,6 +156,7 @@ impl Default for ControllerConfig {
             policy: Policy::FlowbotPp,
             horizon_steps: 7,
             local_flow_origin_k: 0,
+            reach_creep_segments: 3,
             revolute_step_rad: 5f64.to_radians(),
             prismatic_step_m: 0.02,
             goal_angle_rad: 100f64.to_radians(),

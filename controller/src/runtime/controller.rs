@@ -174,6 +174,8 @@ pub struct Controller {
     grasp: Option<GraspCandidate>,
     steps_done: usize,
     segment_steps: usize,
+    /// Shortened segments executed at the end of reach.
+    creeps_done: usize,
     off_track_since: Option<f64>,
     force_high_since: Option<f64>,
     release_requested: bool,
@@ -237,6 +239,7 @@ impl Controller {
             grasp: None,
             steps_done: 0,
             segment_steps: 0,
+            creeps_done: 0,
             off_track_since: None,
             force_high_since: None,
             release_requested: false,
@@ -1063,6 +1066,31 @@ impl Controller {
         path.len()
     }
 
+    /// The longest of 3/4, 1/2 and 1/4 of the first step of `path` that can be tracked from
+    /// `q_start`, as a two-waypoint path.
+    fn shortest_reachable_step(
+        &mut self,
+        q_start: &[f64; DOF],
+        path: &[Waypoint],
+    ) -> Option<Vec<Waypoint>> {
+        let (a, b) = (path.first()?, path.get(1)?);
+        let (pa, pb) = (pose_of(a), pose_of(b));
+        for fraction in [0.75, 0.5, 0.25] {
+            let to = pa.lerp_slerp(&pb, fraction);
+            let short = vec![
+                *a,
+                Waypoint {
+                    position: to.translation.vector,
+                    rotation: to.rotation.to_rotation_matrix(),
+                },
+            ];
+            if self.reachable_prefix(q_start, &short) == 2 {
+                return Some(short);
+            }
+        }
+        None
+    }
+
     /// FlowBot++ with `local_flow_origin_k > 0`: the estimate with its origin aligned to the flow
     /// near `at`; otherwise the estimate as it is.
     fn local_origin(
@@ -1240,7 +1268,18 @@ impl Controller {
         // The goal is set beyond the open state: execute the reachable part of the segment; at the
         // end of reach, finish instead of pushing on.
         let q_ref = self.ref_q;
-        let reach = self.reachable_prefix(&q_ref, &path);
+        let mut path = path;
+        let mut reach = self.reachable_prefix(&q_ref, &path);
+        if reach < 2 && self.steps_done > 0 && self.creeps_done < self.cfg.reach_creep_segments {
+            // The full step is out of reach: creep toward the edge of reach with a shorter one
+            // (a fraction of the first step; over one 5° step the chord is within 0.3 mm of the
+            // arc).
+            if let Some(short) = self.shortest_reachable_step(&q_ref, &path) {
+                self.creeps_done += 1;
+                path = short;
+                reach = 2;
+            }
+        }
         if reach < 2 {
             if self.steps_done > 0 {
                 self.begin_release(now);

@@ -1,0 +1,111 @@
+//! At the end of reach the controller creeps on with shorter steps before it releases
+//! (`reach_creep_segments`): a part pushed straight away from the robot until the arm is
+//! stretched out.
+
+use flowbot_controller::articulation::ArticulationType;
+use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
+use flowbot_controller::runtime::{Controller, ControllerConfig, TickStatus};
+use flowbot_controller::{JointState, RobotDescription};
+
+/// A panel 0.75 m ahead with a horizontal handle, whose flow points away from the robot (+x).
+struct AwayFromTheRobot;
+
+fn panel_cloud() -> (Vec<[f64; 3]>, Vec<bool>) {
+    let mut pts = Vec::new();
+    for iy in 0..30 {
+        for iz in 0..10 {
+            pts.push([0.75, -0.2 + iy as f64 * 0.0138, 0.95 + iz as f64 * 0.015]);
+        }
+    }
+    for iy in 0..20 {
+        pts.push([0.715, -0.09 + iy as f64 * 0.009, 1.02]);
+    }
+    let mask = vec![true; pts.len()];
+    (pts, mask)
+}
+
+impl Perception for AwayFromTheRobot {
+    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
+        Ok(Prediction {
+            flow: vec![[1.0, 0.0, 0.0]; input.points.len()],
+            projection: vec![[0.0; 3]; input.points.len()],
+            kind: Some(ArticulationType::Prismatic),
+        })
+    }
+    fn name(&self) -> &str {
+        "away_from_the_robot"
+    }
+}
+
+/// Run until the controller finishes (perfect tracking); returns the furthest reference x [m]
+/// while holding the part and the number of articulation segments planned.
+fn run(creeps: usize) -> (f64, usize) {
+    let robot =
+        RobotDescription::from_mjcf(flowbot_robots::sawyer::MJCF, "sawyer.xml", "sawyer").unwrap();
+    let q0: [f64; 7] = robot.pose("neutral").unwrap().try_into().unwrap();
+    let cfg = ControllerConfig {
+        reach_creep_segments: creeps,
+        ..Default::default()
+    };
+    let mut ctrl = Controller::configure(robot, cfg, 60.0).unwrap();
+    let mut state = JointState {
+        position_rad: q0,
+        gripper_opening_m: 0.020833,
+        ..Default::default()
+    };
+    ctrl.activate(&state);
+    let (pts, mask) = panel_cloud();
+    let mut perception = AwayFromTheRobot;
+    let mut furthest_x = f64::NEG_INFINITY;
+    for _ in 0..200_000 {
+        let (cmd, status) = ctrl.tick(&state);
+        match status {
+            TickStatus::Fault(r) => {
+                panic!("fault {r:?}: {:?}", ctrl.fault().map(|f| f.detail.clone()))
+            }
+            TickStatus::Done => break,
+            TickStatus::NeedsService => {
+                let input = PerceptionInput {
+                    points: &pts,
+                    mask: &mask,
+                    camera_position: [0.1, -1.0, 1.4],
+                };
+                ctrl.service(&state, &mut perception, Some(input)).unwrap();
+            }
+            TickStatus::Running => {}
+        }
+        if ctrl.steps_done() > 0 {
+            furthest_x = furthest_x.max(ctrl.reference_pose().translation.x);
+        }
+        state.time_s += 1e-3;
+        state.position_rad = cmd.position_rad;
+        state.velocity_rad_s = cmd.velocity_rad_s;
+        state.gripper_opening_m = cmd.gripper_opening_m.max(0.011);
+    }
+    let segments = ctrl.replans.iter().filter(|r| r.estimate.is_some()).count();
+    (furthest_x, segments)
+}
+
+#[test]
+fn when_the_next_step_is_out_of_reach_expect_shorter_steps_up_to_the_edge_then_release() {
+    let (x_without, segments_without) = run(0);
+    let (x_with, segments_with) = run(3);
+    let step_m = ControllerConfig::default().prismatic_step_m;
+    println!(
+        "furthest reference x: {x_without:.4} m in {segments_without} segments without creeping, \
+         {x_with:.4} m in {segments_with} with"
+    );
+    assert!(
+        x_with > x_without + 0.1 * step_m,
+        "creeping reached x = {x_with:.4} m, without it {x_without:.4} m"
+    );
+    assert!(
+        x_with < x_without + step_m,
+        "the creep went a whole step further ({x_with:.4} against {x_without:.4} m): the full \
+         step was reachable"
+    );
+    assert!(
+        segments_with > segments_without && segments_with <= segments_without + 3,
+        "{segments_with} segments with creeping, {segments_without} without"
+    );
+}
