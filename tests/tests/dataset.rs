@@ -209,3 +209,48 @@ fn when_the_camera_is_moved_to_its_configured_pose_expect_the_same_camera_frame(
     assert!((look - to_target).norm() < 1e-6);
     assert!((p - Vector3::from(pose.position_m)).norm() < 1e-9);
 }
+
+#[test]
+fn when_samples_are_drawn_with_the_arm_holding_the_handle_expect_it_to_hide_part_of_the_part() {
+    let plan = |hold_probability: f64| GeneratorSettings {
+        samples_per_instance: 6,
+        num_points: 600,
+        seed: 5,
+        splits: vec![DatasetSplit::Train],
+        hold_probability,
+        ..GeneratorSettings::default()
+    };
+    let instance =
+        flowbot_twin::dataset::plan(&plan(0.0), &flowbot_twin::dataset::instance_table())
+            .into_iter()
+            .find(|p| p.id == "microwave-0000")
+            .unwrap();
+    let free = flowbot_twin::dataset::instance_samples(&instance, &plan(0.0), &|| {}).unwrap();
+    let held = flowbot_twin::dataset::instance_samples(&instance, &plan(1.0), &|| {}).unwrap();
+    assert_eq!(free.held, 0);
+    assert_eq!(held.held, 6, "every attempted sample is drawn held");
+    assert_eq!(
+        held.hold_failed, 0,
+        "the microwave's handle is within reach"
+    );
+    // The same openings and camera poses; the arm at the handle hides some of the door.
+    let points = |s: &flowbot_twin::dataset::InstanceSamples| -> usize {
+        s.samples.iter().map(|x| x.part_points()).sum()
+    };
+    assert_eq!(free.samples.len(), held.samples.len());
+    for (a, b) in free.samples.iter().zip(&held.samples) {
+        assert_eq!(a.joint_fraction, b.joint_fraction);
+        assert_eq!(a.camera_position, b.camera_position);
+        check_labels(b);
+    }
+    assert!(
+        points(&held) < points(&free),
+        "door points: {} held, {} with the arm at its start pose",
+        points(&held),
+        points(&free)
+    );
+    // A probability outside [0, 1] is refused, naming the setting.
+    let dir = common::TempDir::new("dataset-hold");
+    let e = generate(&dir.0, &plan(1.5), &|_| {}).unwrap_err();
+    assert!(e.to_string().contains("hold_probability"), "{e}");
+}

@@ -8,7 +8,10 @@
 //!   once; every sample then sets the target part to a uniform opening fraction in [0, 1), each
 //!   other movable part closed or (with probability [`GeneratorSettings::other_part_probability`])
 //!   a little open, moves the camera around the default view ([`view::ViewJitter`]) and takes one
-//!   observation (robot at its start pose: its points are dropped, its occlusion is kept).
+//!   observation (robot at its start pose: its points are dropped, its occlusion is kept). With
+//!   probability [`GeneratorSettings::hold_probability`] the arm instead holds the target part's
+//!   handle, as in the closed loop's replanning observations: the contact the controller selects
+//!   from the exact flow, the grasp pose solved in IK, the fingers closed on the bar.
 //! * Every random choice of sample k of instance `id` comes from its own generator seeded with
 //!   [`sample_seed`]`(seed, id, k)`, so a shard depends only on the settings and the instance:
 //!   the same settings give the same bytes, whatever the thread count or the order of work.
@@ -37,8 +40,12 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use flowbot_controller::ik::{IkConfig, IkSolver};
+use flowbot_controller::planning::contact::{ContactConfig, select_contact_with_hint};
+
 use crate::camera::CameraRays;
 use crate::config::SceneConfig;
+use crate::drive::ARM_DOF;
 use crate::error::TwinError;
 use crate::twin::Twin;
 use convert::{SkipReason, observation_to_sample};
@@ -107,6 +114,10 @@ pub struct GeneratorSettings {
     pub other_part_probability: f64,
     /// Largest opening fraction of such a part.
     pub other_part_max_fraction: f64,
+    /// Probability that the arm holds the target part's handle (the grasp the controller selects
+    /// from the exact flow, solved in IK) instead of standing at its start pose, as it does in
+    /// every replanning observation of the closed loop.
+    pub hold_probability: f64,
 }
 
 impl Default for GeneratorSettings {
@@ -122,6 +133,7 @@ impl Default for GeneratorSettings {
             view: ViewJitter::default(),
             other_part_probability: 0.5,
             other_part_max_fraction: 0.3,
+            hold_probability: 0.5,
         }
     }
 }
@@ -134,6 +146,9 @@ struct ContentSettings {
     view: ViewJitter,
     other_part_probability: f64,
     other_part_max_fraction: f64,
+    /// Absent in indexes written before the option existed: 0, the arm at its start pose.
+    #[serde(default)]
+    hold_probability: f64,
 }
 
 impl GeneratorSettings {
@@ -144,6 +159,7 @@ impl GeneratorSettings {
             view: self.view,
             other_part_probability: self.other_part_probability,
             other_part_max_fraction: self.other_part_max_fraction,
+            hold_probability: self.hold_probability,
         }
     }
 
@@ -168,6 +184,9 @@ impl GeneratorSettings {
         }
         if !(0.0..=1.0).contains(&self.other_part_max_fraction) {
             return bad("other_part_max_fraction", "must be within [0, 1]");
+        }
+        if !(0.0..=1.0).contains(&self.hold_probability) {
+            return bad("hold_probability", "must be within [0, 1]");
         }
         let v = &self.view;
         let ranges = [
@@ -340,6 +359,11 @@ pub struct InstanceSamples {
     pub skipped_few_points: usize,
     /// Samples whose observation failed (the error is logged).
     pub failed: usize,
+    /// Samples drawn with the arm holding the handle.
+    pub held: usize,
+    /// Of those, samples where no grasp or no IK solution was found (observed with the arm at its
+    /// start pose instead).
+    pub hold_failed: usize,
     /// Scene compilation time [s].
     pub build_s: f64,
     /// Time spent in observations [s].
@@ -366,10 +390,20 @@ pub fn instance_samples(
     let base = CameraPose::of(&cfg.camera);
     let target = twin.target_part();
     let parts = twin.parts().len();
+    let q_start = twin.arm_qpos();
+    let robot = twin.robot();
+    let mut ik = IkSolver::new(
+        robot.chain.clone(),
+        &robot.limits,
+        q_start,
+        IkConfig::default(),
+    );
     let mut out = InstanceSamples {
         samples: Vec::with_capacity(settings.samples_per_instance),
         skipped_few_points: 0,
         failed: 0,
+        held: 0,
+        hold_failed: 0,
         build_s,
         observe_s: 0.0,
     };
@@ -390,7 +424,27 @@ pub fn instance_samples(
             };
         }
         let pose = settings.view.draw(&base, &mut rng);
-        match observe_at(&mut twin, &rays, &openings, &pose) {
+        let hold = rng.random::<f64>() < settings.hold_probability;
+        let observed = observe_at(&mut twin, &rays, &openings, &pose).and_then(|obs| {
+            if !hold {
+                return Ok(obs);
+            }
+            out.held += 1;
+            match hold_handle(&mut twin, &mut ik, &obs, &q_start) {
+                Ok(true) => {
+                    let held = twin.observe_with(&rays);
+                    twin.set_arm_qpos(&q_start)?;
+                    set_fingers(&mut twin, FINGERS_OPEN_M)?;
+                    held
+                }
+                Ok(false) => {
+                    out.hold_failed += 1;
+                    Ok(obs)
+                }
+                Err(e) => Err(e),
+            }
+        });
+        match observed {
             Ok(obs) => match observation_to_sample(
                 &obs,
                 settings.num_points,
@@ -420,6 +474,69 @@ pub fn instance_samples(
     Ok(out)
 }
 
+/// Finger joint value of the open gripper [m].
+const FINGERS_OPEN_M: f64 = 0.020833;
+/// Finger joint value around a handle bar (8–11 mm radius) [m].
+const FINGERS_ON_HANDLE_M: f64 = 0.011;
+
+fn set_fingers(twin: &mut Twin, value_m: f64) -> Result<(), TwinError> {
+    for joint in [
+        "right_gripper_l_finger_joint",
+        "right_gripper_r_finger_joint",
+    ] {
+        twin.set_joint_qpos(joint, value_m)?;
+    }
+    Ok(())
+}
+
+/// Put the arm where the controller would grasp the target part in `obs`: the contact selected
+/// from the exact flow, the grasp pose solved in IK from the start pose and the robot's named
+/// poses. Returns false (arm unchanged) when there is no contact or no IK solution.
+fn hold_handle(
+    twin: &mut Twin,
+    ik: &mut IkSolver,
+    obs: &crate::Observation,
+    q_start: &[f64; ARM_DOF],
+) -> Result<bool, TwinError> {
+    let reference = twin
+        .robot()
+        .chain
+        .forward(q_start)
+        .map(|x| x.rotation.to_rotation_matrix())
+        .unwrap_or_else(|_| nalgebra::Rotation3::identity());
+    // As the controller does: a revolute part's hinge direction is the fallback bar direction.
+    let hinge = nalgebra::Vector3::from(obs.axis.axis);
+    let bar_hint = (obs.axis.joint_type == JointType::Revolute).then_some(&hinge);
+    let Ok(grasp) = select_contact_with_hint(
+        &obs.points,
+        &obs.labels.flow,
+        &obs.mask,
+        &nalgebra::Vector3::from(obs.camera_position),
+        &reference,
+        &ContactConfig::default(),
+        bar_hint,
+    ) else {
+        return Ok(false);
+    };
+    let target = nalgebra::Isometry3::from_parts(
+        nalgebra::Translation3::from(grasp.grasp_point),
+        nalgebra::UnitQuaternion::from_rotation_matrix(&grasp.rotation()),
+    );
+    let mut seeds = vec![*q_start];
+    seeds.extend(
+        twin.robot()
+            .poses
+            .values()
+            .filter_map(|p| <[f64; ARM_DOF]>::try_from(p.as_slice()).ok()),
+    );
+    let Ok(q) = ik.solve_from_seeds(&target, &seeds) else {
+        return Ok(false);
+    };
+    twin.set_arm_qpos(&q)?;
+    set_fingers(twin, FINGERS_ON_HANDLE_M)?;
+    Ok(true)
+}
+
 /// Set every part's opening fraction and the camera pose, then observe.
 fn observe_at(
     twin: &mut Twin,
@@ -443,6 +560,13 @@ pub struct InstanceStats {
     pub skipped_few_points: usize,
     /// Samples whose observation failed.
     pub failed: usize,
+    /// Samples drawn with the arm holding the handle (absent in older indexes: 0).
+    #[serde(default)]
+    pub held: usize,
+    /// Of those, samples observed with the arm at its start pose instead (no grasp or no IK
+    /// solution).
+    #[serde(default)]
+    pub hold_failed: usize,
 }
 
 /// What happened to one planned instance.
@@ -490,6 +614,8 @@ impl GenerationReport {
             e.1.samples += o.stats.samples;
             e.1.skipped_few_points += o.stats.skipped_few_points;
             e.1.failed += o.stats.failed;
+            e.1.held += o.stats.held;
+            e.1.hold_failed += o.stats.hold_failed;
         }
         m
     }
@@ -702,6 +828,8 @@ pub fn generate(
                     samples: r.samples.len(),
                     skipped_few_points: r.skipped_few_points,
                     failed: r.failed,
+                    held: r.held,
+                    hold_failed: r.hold_failed,
                 };
                 outcome.bytes = file_size(&path);
                 outcome.work_s = r.build_s + r.observe_s;

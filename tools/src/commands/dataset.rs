@@ -40,6 +40,10 @@ pub struct DatasetCmd {
     /// Skip samples whose target part shows fewer points than this.
     #[arg(long, default_value_t = 20)]
     min_part_points: usize,
+    /// Probability that a sample is observed with the arm holding the target part's handle (as
+    /// in the closed loop's replanning observations) instead of at its start pose.
+    #[arg(long, default_value_t = 0.5)]
+    hold_probability: f64,
 }
 
 impl DatasetCmd {
@@ -61,6 +65,7 @@ impl DatasetCmd {
             limit_instances: self.limit_instances,
             threads: self.threads,
             min_part_points: self.min_part_points,
+            hold_probability: self.hold_probability,
             ..GeneratorSettings::default()
         };
         let table = flowbot_twin::dataset::instance_table();
@@ -77,20 +82,29 @@ impl DatasetCmd {
         bar.finish();
 
         println!(
-            "{:<6} {:<18} {:>9} {:>8} {:>13} {:>7}",
-            "split", "category", "instances", "samples", "skipped (<pts)", "failed"
+            "{:<6} {:<18} {:>9} {:>8} {:>13} {:>7} {:>6} {:>12}",
+            "split",
+            "category",
+            "instances",
+            "samples",
+            "skipped (<pts)",
+            "failed",
+            "held",
+            "hold failed"
         );
         let mut per_split =
             std::collections::BTreeMap::<DatasetSplit, (usize, usize, usize)>::new();
         for ((split, category), (n, s)) in report.by_category() {
             println!(
-                "{:<6} {:<18} {:>9} {:>8} {:>13} {:>7}",
+                "{:<6} {:<18} {:>9} {:>8} {:>13} {:>7} {:>6} {:>12}",
                 split.name(),
                 category,
                 n,
                 s.samples,
                 s.skipped_few_points,
-                s.failed
+                s.failed,
+                s.held,
+                s.hold_failed
             );
             let e = per_split.entry(split).or_default();
             e.0 += s.samples;
