@@ -5,14 +5,13 @@ use flowbot_twin::SceneConfig;
 use flowbot_twin::episode::{EpisodeConfig, run_episode};
 
 fn run(part: &str) -> flowbot_twin::episode::EpisodeResult {
+    run_with(part, &ControllerConfig::default())
+}
+
+fn run_with(part: &str, cfg: &ControllerConfig) -> flowbot_twin::episode::EpisodeResult {
     let mut scene = SceneConfig::default();
     scene.task.part = part.into();
-    let r = run_episode(
-        &scene,
-        &ControllerConfig::default(),
-        &EpisodeConfig::default(),
-    )
-    .unwrap();
+    let r = run_episode(&scene, cfg, &EpisodeConfig::default()).unwrap();
     eprintln!("{part}: {}", serde_json::to_string(&r.metrics).unwrap());
     if let Some(f) = &r.fault {
         eprintln!("fault: {:?} in {:?}: {}", f.reflex, f.phase, f.detail);
@@ -56,4 +55,26 @@ fn when_flowbot_pp_opens_the_drawer_with_oracle_perception_expect_success() {
         r.metrics.normalized_distance
     );
     assert_eq!(r.metrics.limit_violations, 0);
+}
+
+#[test]
+fn when_segments_are_planned_from_the_reference_pose_expect_success_too() {
+    // The default plans each segment from the measured pose (the two tests above, where a jump
+    // at a segment's start would trip the discontinuity reflex); the reference-pose option, the
+    // earlier behaviour, still opens both parts.
+    let cfg = ControllerConfig {
+        replan_from_measured_pose: false,
+        ..Default::default()
+    };
+    for part in ["door", "drawer"] {
+        let r = run_with(part, &cfg);
+        assert!(r.fault.is_none(), "{part}: {:?}", r.fault.map(|f| f.reflex));
+        assert!(
+            r.metrics.success,
+            "{part}: normalized distance {}",
+            r.metrics.normalized_distance
+        );
+        assert_eq!(r.metrics.limit_violations, 0, "{part}");
+        assert!(r.replans.len() >= 3, "{part}: {} replans", r.replans.len());
+    }
 }

@@ -74,8 +74,12 @@ pub struct ImpedanceConfig {
 impl Default for ImpedanceConfig {
     fn default() -> Self {
         ImpedanceConfig {
-            stiffness_n_m: 800.0,
-            damping_n_s_m: 90.0,
+            // Soft enough that a wrong axis costs little force while the part's own kinematics
+            // guides the grasp (learned perception, cabinet door over 20 seeds with measured-pose
+            // replanning: 800 N/m 50 %, 400 N/m 90 %); about critically damped for the arm's
+            // 2–4 kg effective mass at the gripper.
+            stiffness_n_m: 400.0,
+            damping_n_s_m: 60.0,
             rotational_stiffness_nm_rad: 40.0,
             rotational_damping_nm_s_rad: 3.0,
             // Well below the pads' friction capacity (2 pads × μ 1.5 × 20 N = 60 N), so a blocked part
@@ -137,6 +141,10 @@ pub struct ControllerConfig {
     /// At the end of reach, how many shorter final segments (3/4, 1/2 or 1/4 of the first
     /// step, whichever is reachable) the controller may still execute before it releases.
     pub reach_creep_segments: usize,
+    /// Plan each articulation segment from the measured end-effector pose (where the part holds
+    /// the gripper under compliance) instead of the reference pose; the segment's first step
+    /// then blends from the reference to the replanned path.
+    pub replan_from_measured_pose: bool,
     /// Contact selection.
     pub contact: ContactConfig,
     /// IK.
@@ -157,6 +165,7 @@ impl Default for ControllerConfig {
             horizon_steps: 7,
             local_flow_origin_k: 0,
             reach_creep_segments: 3,
+            replan_from_measured_pose: true,
             revolute_step_rad: 5f64.to_radians(),
             prismatic_step_m: 0.02,
             goal_angle_rad: 100f64.to_radians(),

@@ -1066,101 +1066,20 @@ impl Controller {
         path.len()
     }
 
-    /// The longest of 3/4, 1/2 and 1/4 of the first step of `path` that can be tracked from
-    /// `q_start`, as a two-waypoint path.
-    fn shortest_reachable_step(
+    /// The next segment's waypoints planned from `start_pose`, the estimate they follow (FlowBot++
+    /// variants) and the number of steps to execute.
+    fn segment_path(
         &mut self,
-        q_start: &[f64; DOF],
-        path: &[Waypoint],
-    ) -> Option<Vec<Waypoint>> {
-        let (a, b) = (path.first()?, path.get(1)?);
-        let (pa, pb) = (pose_of(a), pose_of(b));
-        for fraction in [0.75, 0.5, 0.25] {
-            let to = pa.lerp_slerp(&pb, fraction);
-            let short = vec![
-                *a,
-                Waypoint {
-                    position: to.translation.vector,
-                    rotation: to.rotation.to_rotation_matrix(),
-                },
-            ];
-            if self.reachable_prefix(q_start, &short) == 2 {
-                return Some(short);
-            }
-        }
-        None
-    }
-
-    /// FlowBot++ with `local_flow_origin_k > 0`: the estimate with its origin aligned to the flow
-    /// near `at`; otherwise the estimate as it is.
-    fn local_origin(
-        &self,
-        est: &ArticulationEstimate,
+        now: f64,
         input: &PerceptionInput<'_>,
         pred: &Prediction,
-        at: &Vector3<f64>,
-    ) -> ArticulationEstimate {
-        if self.cfg.policy != Policy::FlowbotPp {
-            return *est;
-        }
-        crate::articulation::align_origin_to_local_flow(
-            est,
-            input.points,
-            &pred.flow,
-            input.mask,
-            at,
-            self.cfg.local_flow_origin_k,
-        )
-    }
-
-    fn total_steps(&self, kind: ArticulationType) -> usize {
-        match kind {
-            ArticulationType::Revolute => {
-                (self.cfg.goal_angle_rad / self.cfg.revolute_step_rad).ceil() as usize
-            }
-            ArticulationType::Prismatic => {
-                (self.cfg.goal_length_m / self.cfg.prismatic_step_m).ceil() as usize
-            }
-        }
-    }
-
-    fn articulation_path(
-        &self,
-        est: &ArticulationEstimate,
-        p: &Vector3<f64>,
-        rot: &nalgebra::Rotation3<f64>,
-        k: usize,
-    ) -> Vec<Waypoint> {
-        match est.kind {
-            ArticulationType::Revolute => revolute_trajectory(
-                p,
-                rot,
-                &est.axis,
-                &est.origin,
-                self.cfg.revolute_step_rad * k as f64,
-                k,
-            ),
-            ArticulationType::Prismatic => {
-                prismatic_trajectory(p, rot, &est.axis, self.cfg.prismatic_step_m * k as f64, k)
-            }
-        }
-    }
-
-    fn plan_segment(
-        &mut self,
-        state: &JointState<DOF>,
-        input: &PerceptionInput<'_>,
-        pred: &Prediction,
-    ) -> Result<(), Reflex> {
-        let now = state.time_s;
-        let kind = self.kind_of(pred);
-        let masked = input.mask.iter().filter(|m| **m).count();
-        // The grasp is rigidly attached: plan from the current reference pose.
-        let start_pose = self.ref_pose;
+        kind: ArticulationType,
+        start_pose: &Isometry3<f64>,
+    ) -> Result<(Vec<Waypoint>, Option<ArticulationEstimate>, usize), Reflex> {
         let p = start_pose.translation.vector;
         let rot = start_pose.rotation.to_rotation_matrix();
         let remaining = self.cfg.max_steps.saturating_sub(self.steps_done).max(1);
-        let (path, estimate, steps) = match self.cfg.policy {
+        let out = match self.cfg.policy {
             Policy::FlowbotPp | Policy::ApOnly | Policy::OpenLoop => {
                 let mut icfg = self.cfg.inference;
                 if self.cfg.policy == Policy::ApOnly {
@@ -1265,10 +1184,135 @@ impl Controller {
                 )
             }
         };
+        Ok(out)
+    }
+
+    /// The longest of 3/4, 1/2 and 1/4 of the first step of `path` that can be tracked from
+    /// `q_start`, as a two-waypoint path.
+    fn shortest_reachable_step(
+        &mut self,
+        q_start: &[f64; DOF],
+        path: &[Waypoint],
+    ) -> Option<Vec<Waypoint>> {
+        let (a, b) = (path.first()?, path.get(1)?);
+        let (pa, pb) = (pose_of(a), pose_of(b));
+        for fraction in [0.75, 0.5, 0.25] {
+            let to = pa.lerp_slerp(&pb, fraction);
+            let short = vec![
+                *a,
+                Waypoint {
+                    position: to.translation.vector,
+                    rotation: to.rotation.to_rotation_matrix(),
+                },
+            ];
+            if self.reachable_prefix(q_start, &short) == 2 {
+                return Some(short);
+            }
+        }
+        None
+    }
+
+    /// FlowBot++ with `local_flow_origin_k > 0`: the estimate with its origin aligned to the flow
+    /// near `at`; otherwise the estimate as it is.
+    fn local_origin(
+        &self,
+        est: &ArticulationEstimate,
+        input: &PerceptionInput<'_>,
+        pred: &Prediction,
+        at: &Vector3<f64>,
+    ) -> ArticulationEstimate {
+        if self.cfg.policy != Policy::FlowbotPp {
+            return *est;
+        }
+        crate::articulation::align_origin_to_local_flow(
+            est,
+            input.points,
+            &pred.flow,
+            input.mask,
+            at,
+            self.cfg.local_flow_origin_k,
+        )
+    }
+
+    fn total_steps(&self, kind: ArticulationType) -> usize {
+        match kind {
+            ArticulationType::Revolute => {
+                (self.cfg.goal_angle_rad / self.cfg.revolute_step_rad).ceil() as usize
+            }
+            ArticulationType::Prismatic => {
+                (self.cfg.goal_length_m / self.cfg.prismatic_step_m).ceil() as usize
+            }
+        }
+    }
+
+    fn articulation_path(
+        &self,
+        est: &ArticulationEstimate,
+        p: &Vector3<f64>,
+        rot: &nalgebra::Rotation3<f64>,
+        k: usize,
+    ) -> Vec<Waypoint> {
+        match est.kind {
+            ArticulationType::Revolute => revolute_trajectory(
+                p,
+                rot,
+                &est.axis,
+                &est.origin,
+                self.cfg.revolute_step_rad * k as f64,
+                k,
+            ),
+            ArticulationType::Prismatic => {
+                prismatic_trajectory(p, rot, &est.axis, self.cfg.prismatic_step_m * k as f64, k)
+            }
+        }
+    }
+
+    fn plan_segment(
+        &mut self,
+        state: &JointState<DOF>,
+        input: &PerceptionInput<'_>,
+        pred: &Prediction,
+    ) -> Result<(), Reflex> {
+        let now = state.time_s;
+        let kind = self.kind_of(pred);
+        let masked = input.mask.iter().filter(|m| **m).count();
+        // The grasp is rigidly attached: plan from where the part holds the gripper (measured) or
+        // from the current reference pose. A measured start whose first step is out of reach falls
+        // back to the reference.
+        let measured = if self.cfg.replan_from_measured_pose {
+            self.robot.chain.forward(&state.position_rad).ok()
+        } else {
+            None
+        };
+        let (mut path, estimate, steps) = match measured {
+            Some(start) => {
+                let planned = self.segment_path(now, input, pred, kind, &start)?;
+                let mut from_ref = planned.0.clone();
+                if let Some(first) = from_ref.first_mut() {
+                    first.position = self.ref_pose.translation.vector;
+                    first.rotation = self.ref_pose.rotation.to_rotation_matrix();
+                }
+                let q_ref = self.ref_q;
+                if self.reachable_prefix(&q_ref, &from_ref) >= 2 {
+                    planned
+                } else {
+                    let start = self.ref_pose;
+                    self.segment_path(now, input, pred, kind, &start)?
+                }
+            }
+            None => {
+                let start = self.ref_pose;
+                self.segment_path(now, input, pred, kind, &start)?
+            }
+        };
+        // The segment starts at the reference, whatever pose it was planned from.
+        if let Some(first) = path.first_mut() {
+            first.position = self.ref_pose.translation.vector;
+            first.rotation = self.ref_pose.rotation.to_rotation_matrix();
+        }
         // The goal is set beyond the open state: execute the reachable part of the segment; at the
         // end of reach, finish instead of pushing on.
         let q_ref = self.ref_q;
-        let mut path = path;
         let mut reach = self.reachable_prefix(&q_ref, &path);
         if reach < 2 && self.steps_done > 0 && self.creeps_done < self.cfg.reach_creep_segments {
             // The full step is out of reach: creep toward the edge of reach with a shorter one
