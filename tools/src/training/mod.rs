@@ -80,14 +80,22 @@ pub struct TrainOptions {
     pub progress: bool,
 }
 
+/// HEAD when the run starts, with `-dirty` when tracked files differ from it.
 fn git_revision() -> Option<String> {
     let out = std::process::Command::new("git")
         .args(["rev-parse", "HEAD"])
         .output()
         .ok()?;
-    out.status
+    let head = out
+        .status
         .success()
-        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())?;
+    let dirty = std::process::Command::new("git")
+        .args(["status", "--porcelain", "--untracked-files=no"])
+        .output()
+        .ok()
+        .is_some_and(|o| o.status.success() && !o.stdout.is_empty());
+    Some(if dirty { format!("{head}-dirty") } else { head })
 }
 
 fn mean_losses(v: &[LossValues]) -> LossValues {
@@ -154,6 +162,8 @@ pub fn train_on(
     index: data::IndexSummary,
 ) -> Result<TrainRecord> {
     let wall = Instant::now();
+    // The revision the run starts from (the tree may change while it trains).
+    let revision = git_revision();
     if train.is_empty() {
         bail!("no training samples");
     }
@@ -334,7 +344,7 @@ pub fn train_on(
         steps: state.step,
         wall_s: state.wall_s + wall.elapsed().as_secs_f64(),
         stopped_by_budget,
-        git_revision: git_revision(),
+        git_revision: revision,
         weights: weights_path.display().to_string(),
     };
     let rec_path = opts.out.join(RECORD_FILE);
