@@ -929,6 +929,18 @@ impl Controller {
             return Err(r);
         };
         let (pre_pose, grasp_pose) = self.grasp_poses(&g);
+        // The approach line's first sample is the pre-grasp solved as tightly as the line's
+        // samples are (1e-10): end the free motion there, or the command jumps by the IK
+        // tolerance's worth of joint motion where the two meet (3.4 mrad in one tick seen near a
+        // singular pre-grasp).
+        let mut q_pre = q_pre;
+        for _ in 0..300 {
+            match self.ik.track_step(&pre_pose, &mut q_pre) {
+                Ok((dp, dr)) if dp < 1e-10 && dr < 1e-10 => break,
+                Ok(_) => {}
+                Err(_) => break,
+            }
+        }
         self.track.clear();
         self.restart_track();
         let res = append_joint_motion(
