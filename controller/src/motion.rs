@@ -13,7 +13,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use ruckig::{InputParameter, Result as RuckigResult, Ruckig, Trajectory};
 use serde::{Deserialize, Serialize};
 
-use crate::ik::{DOF, IkSolver, pose_error};
+use crate::ik::{DOF, IkError, IkSolver, pose_error};
 use crate::planning::Waypoint;
 use crate::robot::JointLimits;
 
@@ -364,6 +364,23 @@ fn path_lengths(path: &[Waypoint], w: f64) -> Vec<f64> {
     cum
 }
 
+/// Solve `q` (warm-started DLS steps, at most 300) until both errors are below 1e-10, as every
+/// sample of a Cartesian path is. Returns the errors before the last step, [m] and [rad].
+pub fn solve_sample(
+    ik: &mut IkSolver,
+    target: &Isometry3<f64>,
+    q: &mut [f64; DOF],
+) -> Result<(f64, f64), IkError> {
+    let mut err = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..300 {
+        err = ik.track_step(target, q)?;
+        if err.0 < 1e-10 && err.1 < 1e-10 {
+            break;
+        }
+    }
+    Ok(err)
+}
+
 fn sample_path_once(
     track: &mut Track,
     ik: &mut IkSolver,
@@ -399,16 +416,8 @@ fn sample_path_once(
         let t = (k as f64 * dt).min(traj.get_duration());
         let (s, _, _) = traj.at_time(t);
         let target = spline.pose(s[0]);
-        let mut err = (f64::INFINITY, f64::INFINITY);
-        for _ in 0..300 {
-            let e = ik
-                .track_step(&target, &mut q)
-                .map_err(|e| MotionError::Ruckig(e.to_string()))?;
-            err = e;
-            if e.0 < 1e-10 && e.1 < 1e-10 {
-                break;
-            }
-        }
+        let err =
+            solve_sample(ik, &target, &mut q).map_err(|e| MotionError::Ruckig(e.to_string()))?;
         let x = ik
             .chain()
             .forward(&q)

@@ -2,6 +2,8 @@
 //! (`reach_creep_segments`): a part pushed straight away from the robot until the arm is
 //! stretched out.
 
+mod common;
+
 use flowbot_controller::articulation::ArticulationType;
 use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
 use flowbot_controller::runtime::{Controller, ControllerConfig, TickStatus};
@@ -9,20 +11,6 @@ use flowbot_controller::{JointState, RobotDescription};
 
 /// A panel 0.75 m ahead with a horizontal handle, whose flow points away from the robot (+x).
 struct AwayFromTheRobot;
-
-fn panel_cloud() -> (Vec<[f64; 3]>, Vec<bool>) {
-    let mut pts = Vec::new();
-    for iy in 0..30 {
-        for iz in 0..10 {
-            pts.push([0.75, -0.2 + iy as f64 * 0.0138, 0.95 + iz as f64 * 0.015]);
-        }
-    }
-    for iy in 0..20 {
-        pts.push([0.715, -0.09 + iy as f64 * 0.009, 1.02]);
-    }
-    let mask = vec![true; pts.len()];
-    (pts, mask)
-}
 
 impl Perception for AwayFromTheRobot {
     fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
@@ -54,7 +42,7 @@ fn run(creeps: usize) -> (f64, usize) {
         ..Default::default()
     };
     ctrl.activate(&state);
-    let (pts, mask) = panel_cloud();
+    let (pts, mask) = common::panel_with_handle();
     let mut perception = AwayFromTheRobot;
     let mut furthest_x = f64::NEG_INFINITY;
     for _ in 0..200_000 {

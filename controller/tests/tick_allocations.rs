@@ -1,6 +1,8 @@
 //! The control tick allocates nothing after warm-up: a counting global allocator watches every
 //! tick through approach, grasp and articulation (service calls, which may allocate, excluded).
 
+mod common;
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -33,20 +35,6 @@ static GLOBAL: Counting = Counting;
 /// A drawer front 0.75 m ahead with a horizontal handle, flow along −x (prismatic).
 struct FakeDrawer;
 
-fn drawer_cloud() -> (Vec<[f64; 3]>, Vec<bool>) {
-    let mut pts = Vec::new();
-    for iy in 0..30 {
-        for iz in 0..10 {
-            pts.push([0.75, -0.2 + iy as f64 * 0.0138, 0.95 + iz as f64 * 0.015]);
-        }
-    }
-    for iy in 0..20 {
-        pts.push([0.715, -0.09 + iy as f64 * 0.009, 1.02]);
-    }
-    let mask = vec![true; pts.len()];
-    (pts, mask)
-}
-
 impl Perception for FakeDrawer {
     fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
         Ok(Prediction {
@@ -72,7 +60,7 @@ fn when_the_controller_ticks_through_a_whole_episode_expect_zero_allocations_per
         ..Default::default()
     };
     ctrl.activate(&state);
-    let (pts, mask) = drawer_cloud();
+    let (pts, mask) = common::panel_with_handle();
     let mut fake = FakeDrawer;
     let dt = 1e-3;
     let (mut ticks, mut counted, mut allocs) = (0usize, 0usize, 0usize);

@@ -391,6 +391,7 @@ pub fn instance_samples(
     let target = twin.target_part();
     let parts = twin.parts().len();
     let q_start = twin.arm_qpos();
+    let fingers_start_m = twin.joint_qpos(flowbot_robots::sawyer::FINGER_JOINTS[0])?;
     let robot = twin.robot();
     let mut ik = IkSolver::new(
         robot.chain.clone(),
@@ -434,7 +435,7 @@ pub fn instance_samples(
                 Ok(true) => {
                     let held = twin.observe_with(&rays);
                     twin.set_arm_qpos(&q_start)?;
-                    set_fingers(&mut twin, FINGERS_OPEN_M)?;
+                    set_fingers(&mut twin, fingers_start_m)?;
                     held
                 }
                 Ok(false) => {
@@ -474,16 +475,11 @@ pub fn instance_samples(
     Ok(out)
 }
 
-/// Finger joint value of the open gripper [m].
-const FINGERS_OPEN_M: f64 = 0.020833;
 /// Finger joint value around a handle bar (8–11 mm radius) [m].
 const FINGERS_ON_HANDLE_M: f64 = 0.011;
 
 fn set_fingers(twin: &mut Twin, value_m: f64) -> Result<(), TwinError> {
-    for joint in [
-        "right_gripper_l_finger_joint",
-        "right_gripper_r_finger_joint",
-    ] {
+    for joint in flowbot_robots::sawyer::FINGER_JOINTS {
         twin.set_joint_qpos(joint, value_m)?;
     }
     Ok(())

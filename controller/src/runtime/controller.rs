@@ -13,7 +13,7 @@ use crate::articulation::{
     ArticulationEstimate, ArticulationType, InferenceError, InferenceMode, infer,
 };
 use crate::ik::{DOF, IkSolver, pose_error};
-use crate::motion::{Track, append_cartesian_path, append_joint_motion, line_path};
+use crate::motion::{Track, append_cartesian_path, append_joint_motion, line_path, solve_sample};
 use crate::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
 use crate::planning::{
     GraspCandidate, SAWYER_GRIPPER, Waypoint, clear_prefix, prismatic_trajectory,
@@ -930,17 +930,11 @@ impl Controller {
         };
         let (pre_pose, grasp_pose) = self.grasp_poses(&g);
         // The approach line's first sample is the pre-grasp solved as tightly as the line's
-        // samples are (1e-10): end the free motion there, or the command jumps by the IK
-        // tolerance's worth of joint motion where the two meet (3.4 mrad in one tick seen near a
-        // singular pre-grasp).
+        // samples are: end the free motion there, or the command jumps by the IK tolerance's
+        // worth of joint motion where the two meet (3.4 mrad in one tick seen near a singular
+        // pre-grasp).
         let mut q_pre = q_pre;
-        for _ in 0..300 {
-            match self.ik.track_step(&pre_pose, &mut q_pre) {
-                Ok((dp, dr)) if dp < 1e-10 && dr < 1e-10 => break,
-                Ok(_) => {}
-                Err(_) => break,
-            }
-        }
+        let _ = solve_sample(&mut self.ik, &pre_pose, &mut q_pre);
         self.track.clear();
         self.restart_track();
         let res = append_joint_motion(
@@ -1078,8 +1072,9 @@ impl Controller {
         path.len()
     }
 
-    /// The next segment's waypoints planned from `start_pose`, the estimate they follow (FlowBot++
-    /// variants) and the number of steps to execute.
+    /// The next segment's waypoints planned from `start_pose` (the first one moved to the
+    /// reference pose), the estimate they follow (FlowBot++ variants) and the number of steps to
+    /// execute.
     fn segment_path(
         &mut self,
         now: f64,
@@ -1091,7 +1086,7 @@ impl Controller {
         let p = start_pose.translation.vector;
         let rot = start_pose.rotation.to_rotation_matrix();
         let remaining = self.cfg.max_steps.saturating_sub(self.steps_done).max(1);
-        let out = match self.cfg.policy {
+        let mut out = match self.cfg.policy {
             Policy::FlowbotPp | Policy::ApOnly | Policy::OpenLoop => {
                 let mut icfg = self.cfg.inference;
                 if self.cfg.policy == Policy::ApOnly {
@@ -1196,6 +1191,11 @@ impl Controller {
                 )
             }
         };
+        // The segment starts at the reference, whatever pose it was planned from.
+        if let Some(first) = out.0.first_mut() {
+            first.position = self.ref_pose.translation.vector;
+            first.rotation = self.ref_pose.rotation.to_rotation_matrix();
+        }
         Ok(out)
     }
 
@@ -1296,36 +1296,26 @@ impl Controller {
         } else {
             None
         };
-        let (mut path, estimate, steps) = match measured {
-            Some(start) => {
-                let planned = self.segment_path(now, input, pred, kind, &start)?;
-                let mut from_ref = planned.0.clone();
-                if let Some(first) = from_ref.first_mut() {
-                    first.position = self.ref_pose.translation.vector;
-                    first.rotation = self.ref_pose.rotation.to_rotation_matrix();
-                }
-                let q_ref = self.ref_q;
-                if self.reachable_prefix(&q_ref, &from_ref) >= 2 {
-                    planned
-                } else {
-                    let start = self.ref_pose;
-                    self.segment_path(now, input, pred, kind, &start)?
-                }
+        let q_ref = self.ref_q;
+        let mut from_measured = None;
+        if let Some(start) = measured {
+            let planned = self.segment_path(now, input, pred, kind, &start)?;
+            let reach = self.reachable_prefix(&q_ref, &planned.0);
+            if reach >= 2 {
+                from_measured = Some((planned, reach));
             }
-            None => {
-                let start = self.ref_pose;
-                self.segment_path(now, input, pred, kind, &start)?
-            }
-        };
-        // The segment starts at the reference, whatever pose it was planned from.
-        if let Some(first) = path.first_mut() {
-            first.position = self.ref_pose.translation.vector;
-            first.rotation = self.ref_pose.rotation.to_rotation_matrix();
         }
         // The goal is set beyond the open state: execute the reachable part of the segment; at the
         // end of reach, finish instead of pushing on.
-        let q_ref = self.ref_q;
-        let mut reach = self.reachable_prefix(&q_ref, &path);
+        let ((mut path, estimate, steps), mut reach) = match from_measured {
+            Some(planned) => planned,
+            None => {
+                let start = self.ref_pose;
+                let planned = self.segment_path(now, input, pred, kind, &start)?;
+                let reach = self.reachable_prefix(&q_ref, &planned.0);
+                (planned, reach)
+            }
+        };
         if reach < 2 && self.steps_done > 0 && self.creeps_done < self.cfg.reach_creep_segments {
             // The full step is out of reach: creep toward the edge of reach with a shorter one
             // (a fraction of the first step; over one 5° step the chord is within 0.3 mm of the
