@@ -68,8 +68,15 @@ pub struct AugmentConfig {
     /// Largest roll about the camera's line of sight either way [rad] (0: off).
     #[serde(default)]
     pub max_view_roll_rad: f32,
+    /// Probability that a cloud is rolled at all (1: every cloud).
+    #[serde(default = "always")]
+    pub view_roll_probability: f32,
     /// Half-width of the uniform per-coordinate jitter [m] (labels are left as they are).
     pub jitter_m: f32,
+}
+
+fn always() -> f32 {
+    1.0
 }
 
 impl Default for AugmentConfig {
@@ -79,6 +86,7 @@ impl Default for AugmentConfig {
             // Off by default: the shipped weights were trained without it (the crate README gives
             // the measured effect of turning it on).
             max_view_roll_rad: 0.0,
+            view_roll_probability: 1.0,
             jitter_m: 0.002,
         }
     }
@@ -107,7 +115,10 @@ pub fn augment<R: Rng>(cloud: &LabelledCloud, cfg: &AugmentConfig, rng: &mut R) 
         let yaw = rng.random_range(-cfg.max_yaw_rad..=cfg.max_yaw_rad);
         rotate_z(&mut out, yaw, c);
     }
-    if cfg.max_view_roll_rad > 0.0 {
+    // No draw at probability 1, so such runs keep the random stream of the roll-only recipe.
+    let rolled = cfg.view_roll_probability >= 1.0
+        || (cfg.view_roll_probability > 0.0 && rng.random::<f32>() < cfg.view_roll_probability);
+    if cfg.max_view_roll_rad > 0.0 && rolled {
         let d = [
             c[0] - out.camera_m[0],
             c[1] - out.camera_m[1],
@@ -163,6 +174,7 @@ mod tests {
         let cfg = AugmentConfig {
             max_yaw_rad: 0.0,
             max_view_roll_rad: 3.0,
+            view_roll_probability: 1.0,
             jitter_m: 0.0,
         };
         let after = augment(&before, &cfg, &mut rng);
@@ -192,6 +204,31 @@ mod tests {
             );
             assert!(dot(&after.flow[i], &after.axis).abs() < 1e-5);
         }
+    }
+
+    #[test]
+    fn when_the_roll_probability_is_partial_expect_some_clouds_rolled_and_the_rest_upright() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let upright = |p: f32, rng: &mut rand_chacha::ChaCha8Rng| {
+            let cfg = AugmentConfig {
+                max_yaw_rad: std::f32::consts::PI,
+                max_view_roll_rad: std::f32::consts::FRAC_PI_2,
+                view_roll_probability: p,
+                jitter_m: 0.0,
+            };
+            // The hinge is vertical: a yaw keeps it so, a roll tilts it.
+            (0..200)
+                .filter(|_| (augment(&cloud(), &cfg, rng).axis[2] - 1.0).abs() < 1e-5)
+                .count()
+        };
+        assert_eq!(upright(0.0, &mut rng), 200);
+        let some = upright(0.4, &mut rng);
+        assert!(
+            (90..=150).contains(&some),
+            "{some} of 200 upright at p = 0.4"
+        );
+        assert!(upright(1.0, &mut rng) < 5);
     }
 
     #[test]

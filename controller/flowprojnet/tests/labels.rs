@@ -22,6 +22,7 @@ fn when_rotated_about_z_and_the_view_expect_projection_labels_still_match_axis()
     let cfg = AugmentConfig {
         max_yaw_rad: std::f32::consts::PI,
         max_view_roll_rad: std::f32::consts::PI,
+        view_roll_probability: 1.0,
         jitter_m: 0.0,
     };
     for prismatic in [false, true] {

@@ -173,3 +173,73 @@ fn when_training_on_few_clouds_expect_near_zero_loss() {
     println!("overfit: loss {first} → {last}");
     assert!(last < 0.05 * first && last < 0.02, "loss {first} → {last}");
 }
+
+/// Every parameter's gradient, by module path.
+#[cfg(feature = "train")]
+fn gradient_values(model: &FlowProjNet, grads: &GradientsParams) -> Vec<(String, Vec<f32>)> {
+    struct Collect<'a> {
+        path: Vec<String>,
+        grads: &'a GradientsParams,
+        out: Vec<(String, Vec<f32>)>,
+    }
+    impl burn::module::ModuleVisitor for Collect<'_> {
+        fn enter_module(&mut self, n: &str, _: &str) {
+            self.path.push(n.to_string());
+        }
+        fn exit_module(&mut self, _: &str, _: &str) {
+            self.path.pop();
+        }
+        fn visit_float<const D: usize>(&mut self, p: &Param<Tensor<D>>) {
+            let g = self
+                .grads
+                .get::<D>(p.id)
+                .unwrap_or_else(|| panic!("no gradient for {}", self.path.join(".")));
+            self.out.push((
+                self.path.join("."),
+                g.to_data().try_to_vec::<f32>().unwrap(),
+            ));
+        }
+    }
+    let mut c = Collect {
+        path: Vec::new(),
+        grads,
+        out: Vec::new(),
+    };
+    model.visit(&mut c);
+    c.out
+}
+
+#[cfg(feature = "train")]
+#[test]
+fn when_the_batch_is_split_over_shards_expect_the_whole_batch_loss_and_gradients() {
+    use flowbot_flowprojnet::trainer::Trainer;
+    let device = Device::flex();
+    device.seed(17);
+    let cfg = ModelConfig::tiny(48);
+    let data = clouds(48, 5, 23);
+    let refs: Vec<&LabelledCloud> = data.iter().collect();
+    let model = FlowProjNet::new(&cfg, &device).unwrap();
+    let trainer = Trainer::new(model, cfg, LossConfig::default(), &AdamConfig::new());
+    let (whole_loss, whole) = trainer.gradients(&refs, 1).unwrap();
+    let whole = gradient_values(&trainer.model, &whole);
+    assert!(!whole.is_empty());
+    // 2 shards of 3 + 2 clouds (unequal shares) and 5 shards of one cloud each.
+    for shards in [2, 5] {
+        let (loss, grads) = trainer.gradients(&refs, shards).unwrap();
+        let rel = (loss.total - whole_loss.total).abs() / whole_loss.total.abs();
+        assert!(
+            rel < 1e-5,
+            "{shards} shards: loss {loss:?}, whole {whole_loss:?}"
+        );
+        let split = gradient_values(&trainer.model, &grads);
+        assert_eq!(split.len(), whole.len());
+        for ((name, a), (_, b)) in whole.iter().zip(&split) {
+            let scale = a.iter().fold(0f32, |m, x| m.max(x.abs())).max(1e-6);
+            let worst = a.iter().zip(b).fold(0f32, |m, (x, y)| m.max((x - y).abs()));
+            assert!(
+                worst <= 1e-4 * scale,
+                "{shards} shards, {name}: largest difference {worst}, largest gradient {scale}"
+            );
+        }
+    }
+}

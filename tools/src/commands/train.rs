@@ -54,6 +54,9 @@ pub struct TrainCmd {
     /// the shipped weights' recipe).
     #[arg(long, default_value_t = 0.0, value_parser = parse_roll_deg)]
     max_view_roll_deg: f32,
+    /// Probability that a training cloud is rolled (with `--max-view-roll-deg`).
+    #[arg(long, default_value_t = 1.0, value_parser = parse_probability)]
+    view_roll_probability: f32,
     /// Network configuration (JSON); default: the built-in one.
     #[arg(long, value_name = "FILE")]
     model_config: Option<PathBuf>,
@@ -103,6 +106,7 @@ impl TrainCmd {
             val_max: self.val_max,
             augment: (!self.no_augment).then(|| AugmentConfig {
                 max_view_roll_rad: self.max_view_roll_deg.to_radians(),
+                view_roll_probability: self.view_roll_probability,
                 ..AugmentConfig::default()
             }),
             model,
@@ -139,6 +143,17 @@ fn parse_roll_deg(s: &str) -> Result<f32, String> {
         .map_err(|e| format!("--max-view-roll-deg: {s:?} is not a number ({e})"))?;
     if !(0.0..=180.0).contains(&v) {
         return Err(format!("--max-view-roll-deg: {v} is outside [0, 180]"));
+    }
+    Ok(v)
+}
+
+/// `--view-roll-probability`: a probability in [0, 1].
+fn parse_probability(s: &str) -> Result<f32, String> {
+    let v: f32 = s
+        .parse()
+        .map_err(|e| format!("--view-roll-probability: {s:?} is not a number ({e})"))?;
+    if !(0.0..=1.0).contains(&v) {
+        return Err(format!("--view-roll-probability: {v} is outside [0, 1]"));
     }
     Ok(v)
 }
