@@ -266,6 +266,40 @@ impl KinematicChain {
         frame * self.tip
     }
 
+    /// World frame of every body on the path (root first, as [`Self::links`]) with its joints
+    /// applied, written into `out` (cleared first).
+    pub fn body_frames_into(
+        &self,
+        q: &[f64],
+        out: &mut Vec<Isometry3<f64>>,
+    ) -> Result<(), KinematicsError> {
+        self.check(q)?;
+        out.clear();
+        let mut frame = Isometry3::identity();
+        let mut i = 0;
+        for link in &self.links {
+            frame *= link.offset;
+            for j in &link.joints {
+                frame *= match j.kind {
+                    JointKind::Revolute => {
+                        let r = UnitQuaternion::from_axis_angle(
+                            &nalgebra::Unit::new_unchecked(j.axis),
+                            q[i],
+                        );
+                        Isometry3::from_parts(Translation3::from(j.anchor - r * j.anchor), r)
+                    }
+                    JointKind::Prismatic => Isometry3::from_parts(
+                        Translation3::from(j.axis * q[i]),
+                        UnitQuaternion::identity(),
+                    ),
+                };
+                i += 1;
+            }
+            out.push(frame);
+        }
+        Ok(())
+    }
+
     /// Pose of the tip site in the world frame.
     pub fn forward(&self, q: &[f64]) -> Result<Isometry3<f64>, KinematicsError> {
         self.check(q)?;

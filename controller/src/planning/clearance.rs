@@ -1,13 +1,19 @@
-//! Gripper clearance along a planned path, checked against the observed points of everything
-//! except the part being moved.
+//! Clearance along a planned path, checked against observed points.
 //!
-//! The gripper behind the fingers (its base, the hand flange and the wrist) is modelled by a few
-//! spheres in the end-effector frame (x, jaw = y, approach = z, origin at the grasp point). A
-//! waypoint is clear when no obstacle point lies inside any sphere. The fingers themselves are left
-//! out: they close around the handle, next to the part's own surface.
+//! * **Gripper:** the gripper behind the fingers (its base, the hand flange and the wrist) is
+//!   modelled by a few spheres in the end-effector frame (x, jaw = y, approach = z, origin at the
+//!   grasp point), checked against everything except the part being moved. The fingers
+//!   themselves are left out: they close around the handle, next to the part's own surface.
+//! * **Arm links:** the upper arm and forearm are modelled by spheres in their body frames
+//!   ([`ArmModel`]), placed by the chain's forward kinematics at each waypoint's joint solution,
+//!   and checked against the object's static points and the part's points moved along with the
+//!   grasp (a door swinging towards the forearm).
+//!
+//! A waypoint is clear when no point lies inside any sphere.
 
-use nalgebra::Vector3;
+use nalgebra::{Isometry3, Vector3};
 
+use crate::kinematics::KinematicChain;
 use crate::planning::trajectory::Waypoint;
 
 /// One sphere of the gripper model, in the end-effector frame.
@@ -68,6 +74,99 @@ pub fn clear_prefix(path: &[Waypoint], body: &[BodySphere], obstacles: &[Vector3
         }
     }
     path.len()
+}
+
+/// One sphere of an arm link, in that link's body frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkSphere {
+    /// Body name in the robot description.
+    pub body: &'static str,
+    /// Centre in the body frame [m].
+    pub centre_m: [f64; 3],
+    /// Radius [m].
+    pub radius_m: f64,
+}
+
+const fn link_sphere(body: &'static str, z_m: f64, radius_m: f64) -> LinkSphere {
+    LinkSphere {
+        body,
+        centre_m: [0.0, 0.0, z_m],
+        radius_m,
+    }
+}
+
+/// The Sawyer's upper arm (l2, l3) and forearm (l4) from the collision geoms of
+/// robots/sawyer/sawyer.xml, each padded by 10 mm:
+/// * `right_l2_collision`, a cylinder of radius 60 mm from z = −90 to 250 mm, as seven spheres of
+///   70 mm 60 mm apart (they cover the cylinder's full radius);
+/// * `right_l3_collision`, a sphere of 60 mm at (0, −10, −120) mm;
+/// * `right_l4_collision`, a cylinder of radius 45 mm from z = −40 to 260 mm, as seven spheres of
+///   55 mm 50 mm apart, and `right_l4_2_collision`, a sphere of 60 mm at (0, 10, 260) mm.
+///
+/// The wrist (l5, l6) and the hand lie along the approach axis behind the gripper, which
+/// [`SAWYER_GRIPPER`] covers.
+pub const SAWYER_ARM: [LinkSphere; 16] = [
+    link_sphere("right_l2", -0.09, 0.07),
+    link_sphere("right_l2", -0.03, 0.07),
+    link_sphere("right_l2", 0.03, 0.07),
+    link_sphere("right_l2", 0.09, 0.07),
+    link_sphere("right_l2", 0.15, 0.07),
+    link_sphere("right_l2", 0.21, 0.07),
+    link_sphere("right_l2", 0.25, 0.07),
+    LinkSphere {
+        body: "right_l3",
+        centre_m: [0.0, -0.01, -0.12],
+        radius_m: 0.07,
+    },
+    link_sphere("right_l4", -0.04, 0.055),
+    link_sphere("right_l4", 0.01, 0.055),
+    link_sphere("right_l4", 0.06, 0.055),
+    link_sphere("right_l4", 0.11, 0.055),
+    link_sphere("right_l4", 0.16, 0.055),
+    link_sphere("right_l4", 0.21, 0.055),
+    link_sphere("right_l4", 0.26, 0.055),
+    LinkSphere {
+        body: "right_l4",
+        centre_m: [0.0, 0.01, 0.26],
+        radius_m: 0.07,
+    },
+];
+
+/// Arm-link spheres bound to the bodies of one kinematic chain.
+#[derive(Debug, Clone)]
+pub struct ArmModel {
+    /// (index into the chain's bodies, sphere).
+    spheres: Vec<(usize, LinkSphere)>,
+}
+
+impl ArmModel {
+    /// Bind `spheres` to `chain`; `None` when a sphere's body is not on the chain (another robot).
+    pub fn new(chain: &KinematicChain, spheres: &[LinkSphere]) -> Option<Self> {
+        let bound = spheres
+            .iter()
+            .map(|s| {
+                chain
+                    .links()
+                    .iter()
+                    .position(|l| l.body == s.body)
+                    .map(|i| (i, *s))
+            })
+            .collect::<Option<Vec<_>>>()?;
+        Some(ArmModel { spheres: bound })
+    }
+
+    /// Whether any of `points` lies inside a sphere, with the chain's body frames `frames`
+    /// (from [`KinematicChain::body_frames_into`]).
+    pub fn hits(&self, frames: &[Isometry3<f64>], points: &[Vector3<f64>]) -> bool {
+        self.spheres.iter().any(|(b, s)| {
+            let Some(f) = frames.get(*b) else {
+                return false;
+            };
+            let c = f * nalgebra::Point3::from(s.centre_m);
+            let r2 = s.radius_m * s.radius_m;
+            points.iter().any(|p| (p - c.coords).norm_squared() < r2)
+        })
+    }
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@ pub mod clearance;
 pub mod contact;
 pub mod trajectory;
 
-pub use clearance::{BodySphere, SAWYER_GRIPPER, clear_prefix};
+pub use clearance::{ArmModel, BodySphere, LinkSphere, SAWYER_ARM, SAWYER_GRIPPER, clear_prefix};
 pub use contact::{
     ContactConfig, ContactError, GraspCandidate, select_contact, select_contact_with_hint,
 };

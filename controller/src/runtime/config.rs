@@ -145,6 +145,14 @@ pub struct ControllerConfig {
     /// the gripper under compliance) instead of the reference pose; the segment's first step
     /// then blends from the reference to the replanned path.
     pub replan_from_measured_pose: bool,
+    /// When choosing the grasp's arm configuration, end each candidate's articulation path where
+    /// the upper arm or forearm would meet the object's points or the part's points carried
+    /// along the path (`planning::clearance::SAWYER_ARM`).
+    pub check_arm_links: bool,
+    /// The part of a candidate's articulation path over which an arm-link contact ends it: a
+    /// contact beyond this fraction of the path (a door nearly at its goal touching the forearm)
+    /// does not count.
+    pub arm_check_fraction: f64,
     /// Contact selection.
     pub contact: ContactConfig,
     /// IK.
@@ -166,6 +174,8 @@ impl Default for ControllerConfig {
             local_flow_origin_k: 0,
             reach_creep_segments: 3,
             replan_from_measured_pose: true,
+            check_arm_links: true,
+            arm_check_fraction: 0.7,
             revolute_step_rad: 5f64.to_radians(),
             prismatic_step_m: 0.02,
             goal_angle_rad: 100f64.to_radians(),
@@ -255,6 +265,14 @@ impl ControllerConfig {
                 field: "rate_hz",
                 value: self.rate_hz,
                 reason: "must be within 50 … 10000 Hz",
+            });
+        }
+        if !(self.arm_check_fraction.is_finite() && (0.0..=1.0).contains(&self.arm_check_fraction))
+        {
+            return Err(ConfigError {
+                field: "arm_check_fraction",
+                value: self.arm_check_fraction,
+                reason: "must be a fraction within 0 … 1",
             });
         }
         for (field, v) in [

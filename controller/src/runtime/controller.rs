@@ -16,8 +16,8 @@ use crate::ik::{DOF, IkSolver, pose_error};
 use crate::motion::{Track, append_cartesian_path, append_joint_motion, line_path, solve_sample};
 use crate::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
 use crate::planning::{
-    GraspCandidate, SAWYER_GRIPPER, Waypoint, clear_prefix, prismatic_trajectory,
-    revolute_trajectory, select_contact_with_hint,
+    ArmModel, GraspCandidate, SAWYER_ARM, SAWYER_GRIPPER, Waypoint, clear_prefix,
+    prismatic_trajectory, revolute_trajectory, select_contact_with_hint,
 };
 use crate::plant::{CommandMode, JointCommand, JointState};
 use crate::robot::RobotDescription;
@@ -1022,13 +1022,87 @@ impl Controller {
             return 0;
         }
         let clear = clear_prefix(&path, &SAWYER_GRIPPER, &obstacles);
-        self.reachable_prefix(q_grasp, &path[..clear])
+        let configurations = self.reachable_configurations(q_grasp, &path[..clear]);
+        if !self.cfg.check_arm_links {
+            return configurations.len();
+        }
+        let clear = self.arm_clear_prefix(&path, &configurations, &obstacles, input);
+        if clear >= configurations.len()
+            || clear as f64 >= self.cfg.arm_check_fraction * path.len() as f64
+        {
+            configurations.len()
+        } else {
+            clear
+        }
+    }
+
+    /// Number of leading waypoints of `path`, at the joint solutions `configurations`, where the
+    /// arm links are clear of the object's static points `obstacles` and of the part's points
+    /// carried along the path rigidly with the grasp.
+    fn arm_clear_prefix(
+        &self,
+        path: &[Waypoint],
+        configurations: &[[f64; DOF]],
+        obstacles: &[Vector3<f64>],
+        input: &PerceptionInput<'_>,
+    ) -> usize {
+        let Some(arm) = ArmModel::new(&self.robot.chain, &SAWYER_ARM) else {
+            return configurations.len();
+        };
+        // A few hundred points of each are enough for spheres of 55–70 mm.
+        let thin = |v: Vec<Vector3<f64>>, max: usize| -> Vec<Vector3<f64>> {
+            let stride = v.len().div_ceil(max).max(1);
+            v.into_iter().step_by(stride).collect()
+        };
+        let part = thin(
+            input
+                .points
+                .iter()
+                .zip(input.mask)
+                .filter(|(_, m)| **m)
+                .map(|(p, _)| Vector3::from(*p))
+                .collect(),
+            300,
+        );
+        let statics = thin(obstacles.to_vec(), 600);
+        let Some(first) = path.first() else {
+            return 0;
+        };
+        let to_grasp = pose_of(first).inverse();
+        let mut frames = Vec::new();
+        let mut moved = Vec::with_capacity(part.len());
+        for (i, q) in configurations.iter().enumerate() {
+            if self.robot.chain.body_frames_into(q, &mut frames).is_err() {
+                return i;
+            }
+            let carry = pose_of(&path[i]) * to_grasp;
+            moved.clear();
+            moved.extend(
+                part.iter()
+                    .map(|p| (carry * nalgebra::Point3::from(*p)).coords),
+            );
+            if arm.hits(&frames, &statics) || arm.hits(&frames, &moved) {
+                return i;
+            }
+        }
+        configurations.len()
     }
 
     /// Number of leading waypoints of `path` that can be tracked from `q_start` the way execution
     /// does (warm-started DLS steps without null-space motion), stopping at a singularity (a large
     /// joint jump between neighbouring waypoints).
     fn reachable_prefix(&mut self, q_start: &[f64; DOF], path: &[Waypoint]) -> usize {
+        self.reachable_configurations(q_start, path).len()
+    }
+
+    /// The joint solutions of the leading waypoints of `path` that [`Self::reachable_prefix`]
+    /// counts.
+    fn reachable_configurations(
+        &mut self,
+        q_start: &[f64; DOF],
+        path: &[Waypoint],
+    ) -> Vec<[f64; DOF]> {
+        let mut reached = Vec::with_capacity(path.len());
         // DLS is path-dependent in the null space: follow the path in small increments, as the
         // 1 ms samples of execution do, so the check ends in the configuration execution reaches.
         const SUBSTEPS: usize = 25;
@@ -1048,28 +1122,29 @@ impl Controller {
                             break;
                         }
                         Ok(_) => {}
-                        Err(_) => return i,
+                        Err(_) => return reached,
                     }
                 }
                 if !ok {
                     // Accept what execution accepts: a small residual near a singularity.
                     let x = match self.robot.chain.forward(&q) {
                         Ok(x) => x,
-                        Err(_) => return i,
+                        Err(_) => return reached,
                     };
                     let (dp, dr) = pose_error(&x, &target);
                     if dp.norm() > crate::motion::MAX_RESIDUAL_M
                         || dr.norm() > crate::motion::MAX_RESIDUAL_RAD
                     {
-                        return i;
+                        return reached;
                     }
                 }
             }
             if before.iter().zip(&q).any(|(a, b)| (a - b).abs() > 0.25) {
-                return i;
+                return reached;
             }
+            reached.push(q);
         }
-        path.len()
+        reached
     }
 
     /// The next segment's waypoints planned from `start_pose` (the first one moved to the

@@ -1,0 +1,45 @@
+//! Controller configuration: bad values are refused with the field named.
+
+use flowbot_controller::runtime::ControllerConfig;
+
+fn refused(cfg: ControllerConfig) -> String {
+    cfg.validate().unwrap_err().to_string()
+}
+
+#[test]
+fn when_the_defaults_are_validated_expect_them_accepted() {
+    ControllerConfig::default().validate().unwrap();
+}
+
+#[test]
+fn when_the_arm_check_fraction_is_outside_zero_to_one_expect_an_error_naming_it() {
+    for bad in [-0.1, 1.5, f64::NAN] {
+        let msg = refused(ControllerConfig {
+            arm_check_fraction: bad,
+            ..Default::default()
+        });
+        assert!(msg.contains("arm_check_fraction"), "{msg}");
+    }
+    for good in [0.0, 0.8, 1.0] {
+        ControllerConfig {
+            arm_check_fraction: good,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap();
+    }
+}
+
+#[test]
+fn when_the_horizon_is_zero_or_the_rate_is_too_high_expect_an_error_naming_the_field() {
+    let msg = refused(ControllerConfig {
+        horizon_steps: 0,
+        ..Default::default()
+    });
+    assert!(msg.contains("horizon_steps"), "{msg}");
+    let msg = refused(ControllerConfig {
+        rate_hz: 50_000.0,
+        ..Default::default()
+    });
+    assert!(msg.contains("rate_hz"), "{msg}");
+}
