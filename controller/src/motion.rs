@@ -503,6 +503,27 @@ fn worst_ratio(
                     worst = (r, "jerk", i, j.abs(), limits.jerk_rad_s3[i]);
                 }
             }
+            // The command validator differentiates the commanded velocity backwards, tick by
+            // tick: check those estimates too (they see more of the IK samples' fine detail).
+            if k > start + 1 {
+                let dt = track.dt_s;
+                let a = |m: usize| (track.qd[m][i] - track.qd[m - 1][i]) / dt;
+                let j = (a(k) - a(k - 1)) / dt;
+                let r = j.abs() / limits.jerk_rad_s3[i];
+                if r > worst.0 {
+                    worst = (r, "jerk", i, j.abs(), limits.jerk_rad_s3[i]);
+                }
+                let r = a(k).abs() / limits.acceleration_rad_s2[i];
+                if r > worst.0 {
+                    worst = (
+                        r,
+                        "acceleration",
+                        i,
+                        a(k).abs(),
+                        limits.acceleration_rad_s2[i],
+                    );
+                }
+            }
         }
     }
     worst
