@@ -13,6 +13,10 @@ use flowbot_flowprojnet::weights::named_tensors;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+/// The flex device's random generator is global: the tests here seed it and initialise networks
+/// one at a time, or each one's initial weights would depend on the others' timing.
+static DEVICE_RNG: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn clouds(n: usize, count: usize, seed: u64) -> Vec<LabelledCloud> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     (0..count)
@@ -76,6 +80,7 @@ fn nudged(model: &FlowProjNet, target: &str, index: usize, delta: f32) -> FlowPr
 
 #[test]
 fn when_finite_differences_expect_autodiff_gradients() {
+    let _rng = DEVICE_RNG.lock().unwrap_or_else(|e| e.into_inner());
     let device = Device::flex();
     device.seed(11);
     let cfg = ModelConfig::tiny(48);
@@ -152,6 +157,7 @@ fn when_finite_differences_expect_autodiff_gradients() {
 
 #[test]
 fn when_training_on_few_clouds_expect_near_zero_loss() {
+    let _rng = DEVICE_RNG.lock().unwrap_or_else(|e| e.into_inner());
     let device = Device::flex().autodiff();
     device.seed(3);
     let cfg = ModelConfig::tiny(48);
@@ -213,6 +219,7 @@ fn gradient_values(model: &FlowProjNet, grads: &GradientsParams) -> Vec<(String,
 #[test]
 fn when_the_batch_is_split_over_shards_expect_the_whole_batch_loss_and_gradients() {
     use flowbot_flowprojnet::trainer::Trainer;
+    let _rng = DEVICE_RNG.lock().unwrap_or_else(|e| e.into_inner());
     let device = Device::flex();
     device.seed(17);
     let cfg = ModelConfig::tiny(48);
