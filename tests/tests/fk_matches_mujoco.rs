@@ -32,7 +32,7 @@ fn when_fk_is_compared_with_mujoco_site_and_body_poses_at_1000_configurations_ex
         .map(|l| {
             twin.model()
                 .name_to_id(MjtObjBase::mjOBJ_BODY, &l.body)
-                .unwrap_or_else(|| panic!("body {} not in the model", l.body)) as usize
+                .unwrap_or_else(|| panic!("body {} not in the model", l.body))
         })
         .collect();
     let mut frames = Vec::new();
