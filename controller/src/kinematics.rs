@@ -74,6 +74,21 @@ pub struct KinematicChain {
     joint_names: Vec<String>,
 }
 
+/// The motion of joint `j` at position `q` in its body's frame.
+fn joint_motion(j: &ChainJoint, q: f64) -> Isometry3<f64> {
+    match j.kind {
+        JointKind::Revolute => {
+            // `axis` is unit length (checked when parsed): no normalisation here.
+            let r = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_unchecked(j.axis), q);
+            // Rotate about the anchor: T(a) R T(-a).
+            Isometry3::from_parts(Translation3::from(j.anchor - r * j.anchor), r)
+        }
+        JointKind::Prismatic => {
+            Isometry3::from_parts(Translation3::from(j.axis * q), UnitQuaternion::identity())
+        }
+    }
+}
+
 impl KinematicChain {
     /// Build the chain from the world body to site `site` in an MJCF description.
     pub fn from_mjcf(mjcf: &Mjcf<'_>, site: &str) -> Result<Self, DescriptionError> {
@@ -244,22 +259,7 @@ impl KinematicChain {
                 let axis_w = frame.rotation * j.axis;
                 let anchor_w = frame * nalgebra::Point3::from(j.anchor);
                 visit(i, j.kind, axis_w, anchor_w.coords);
-                let motion = match j.kind {
-                    JointKind::Revolute => {
-                        // `axis` is unit length (checked when parsed): no normalisation here.
-                        let r = UnitQuaternion::from_axis_angle(
-                            &nalgebra::Unit::new_unchecked(j.axis),
-                            q[i],
-                        );
-                        // Rotate about the anchor: T(a) R T(-a).
-                        Isometry3::from_parts(Translation3::from(j.anchor - r * j.anchor), r)
-                    }
-                    JointKind::Prismatic => Isometry3::from_parts(
-                        Translation3::from(j.axis * q[i]),
-                        UnitQuaternion::identity(),
-                    ),
-                };
-                frame *= motion;
+                frame *= joint_motion(j, q[i]);
                 i += 1;
             }
         }
@@ -280,19 +280,7 @@ impl KinematicChain {
         for link in &self.links {
             frame *= link.offset;
             for j in &link.joints {
-                frame *= match j.kind {
-                    JointKind::Revolute => {
-                        let r = UnitQuaternion::from_axis_angle(
-                            &nalgebra::Unit::new_unchecked(j.axis),
-                            q[i],
-                        );
-                        Isometry3::from_parts(Translation3::from(j.anchor - r * j.anchor), r)
-                    }
-                    JointKind::Prismatic => Isometry3::from_parts(
-                        Translation3::from(j.axis * q[i]),
-                        UnitQuaternion::identity(),
-                    ),
-                };
+                frame *= joint_motion(j, q[i]);
                 i += 1;
             }
             out.push(frame);
