@@ -599,3 +599,72 @@ pub fn line_path(from: &Isometry3<f64>, to: &Isometry3<f64>, k: usize) -> Vec<Wa
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn limits() -> JointLimits {
+        JointLimits {
+            position_min_rad: vec![-3.0; DOF],
+            position_max_rad: vec![3.0; DOF],
+            velocity_rad_s: vec![1.0; DOF],
+            acceleration_rad_s2: vec![10.0; DOF],
+            jerk_rad_s3: vec![40.0; DOF],
+            effort_nm: vec![10.0; DOF],
+        }
+    }
+
+    /// A track at rest except for a one-sample velocity blip of `blip_rad_s` on joint 2, with
+    /// accelerations by central differences, as `sample_path_once` writes them.
+    fn blip_track(blip_rad_s: f64) -> Track {
+        let n = 12;
+        let mut t = Track::with_capacity(1e-3, n);
+        for k in 0..n {
+            t.q.push([0.0; DOF]);
+            let mut qd = [0.0; DOF];
+            if k == 6 {
+                qd[2] = blip_rad_s;
+            }
+            t.qd.push(qd);
+            t.pose.push(Isometry3::identity());
+            t.s_m.push(0.0);
+        }
+        for k in 0..n {
+            let prev = t.qd[k.saturating_sub(1)];
+            let next = t.qd[(k + 1).min(n - 1)];
+            t.qdd.push(std::array::from_fn(|i| {
+                (next[i] - prev[i]) / (2.0 * t.dt_s)
+            }));
+        }
+        t
+    }
+
+    #[test]
+    fn when_only_the_validators_backward_differences_exceed_the_jerk_limit_expect_that_jerk_reported()
+     {
+        // Central differences see a jerk of v / (2 dt²) = 20 rad/s³ (half the limit); the
+        // validator's backward differences of the velocity see 2 v / dt² = 80 rad/s³.
+        let t = blip_track(4e-5);
+        let lim = limits();
+        let central = (1..t.len())
+            .map(|k| ((t.qdd[k][2] - t.qdd[k - 1][2]) / t.dt_s).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            (central - 20.0).abs() < 1e-6,
+            "central-difference jerk {central}"
+        );
+        let (ratio, what, joint, value, limit) = worst_ratio(&t, 0, &lim);
+        assert_eq!((what, joint), ("jerk", 2));
+        assert!((value - 80.0).abs() < 1e-6, "jerk {value}");
+        assert_eq!(limit, 40.0);
+        assert!((ratio - 2.0).abs() < 1e-6, "ratio {ratio}");
+    }
+
+    #[test]
+    fn when_the_blip_is_small_expect_every_estimate_within_the_limits() {
+        let (ratio, ..) = worst_ratio(&blip_track(1e-5), 0, &limits());
+        assert!(ratio <= 0.5 + 1e-9, "ratio {ratio}");
+        assert!(ratio > 0.4, "the blip is seen: ratio {ratio}");
+    }
+}

@@ -7,8 +7,7 @@ mod common;
 use flowbot_controller::articulation::ArticulationType;
 use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
 use flowbot_controller::planning::{ArmModel, SAWYER_ARM};
-use flowbot_controller::runtime::{Controller, ControllerConfig, Phase, TickStatus};
-use flowbot_controller::{JointState, RobotDescription};
+use flowbot_controller::runtime::{ControllerConfig, Phase, TickStatus};
 use nalgebra::{Isometry3, Point3, Vector3};
 
 /// The panel's part points slide along x (+1: away from the robot, −1: towards it); the other
@@ -32,10 +31,6 @@ impl Perception for Slide {
     }
 }
 
-fn robot() -> RobotDescription {
-    RobotDescription::from_mjcf(flowbot_robots::sawyer::MJCF, "sawyer.xml", "sawyer").unwrap()
-}
-
 /// What a run with perfect tracking gives.
 struct Run {
     /// Arm configuration when the gripper starts closing on the handle.
@@ -53,23 +48,13 @@ fn run_with(
     pts: &[[f64; 3]],
     mask: &[bool],
 ) -> Run {
-    let robot = robot();
-    let q0: [f64; 7] = robot.pose("neutral").unwrap().try_into().unwrap();
-    let chain_of = robot.clone();
-    let cfg = ControllerConfig {
+    let (mut ctrl, mut state) = common::started(ControllerConfig {
         check_arm_links,
         arm_check_fraction: fraction,
         ..Default::default()
-    };
-    let mut ctrl = Controller::configure(robot, cfg, 60.0).unwrap();
-    let mut state = JointState {
-        position_rad: q0,
-        gripper_opening_m: 0.020833,
-        ..Default::default()
-    };
-    ctrl.activate(&state);
+    });
     let mut perception = Slide(direction);
-    let chain = chain_of.chain;
+    let chain = common::sawyer().chain;
     let arm = ArmModel::new(&chain, &SAWYER_ARM).unwrap();
     let mut frames = Vec::new();
     let mut grasp: Option<([f64; 7], Vector3<f64>)> = None;
@@ -113,16 +98,13 @@ fn run_with(
                 let input = PerceptionInput {
                     points: pts,
                     mask,
-                    camera_position: [0.1, -1.0, 1.4],
+                    camera_position: common::CAMERA_M,
                 };
                 ctrl.service(&state, &mut perception, Some(input)).unwrap();
             }
             TickStatus::Running => {}
         }
-        state.time_s += 1e-3;
-        state.position_rad = cmd.position_rad;
-        state.velocity_rad_s = cmd.velocity_rad_s;
-        state.gripper_opening_m = cmd.gripper_opening_m.max(0.011);
+        common::track_perfectly(&mut state, &cmd);
     }
     let (grasp, _) = grasp.expect("the grasp was never reached");
     Run {
@@ -138,7 +120,7 @@ fn run(direction: f64, check_arm_links: bool, pts: &[[f64; 3]], mask: &[bool]) -
 
 /// World centres of the arm's spheres at `q`.
 fn sphere_centres(q: &[f64; 7]) -> Vec<(Vector3<f64>, f64)> {
-    let robot = robot();
+    let robot = common::sawyer();
     let mut frames: Vec<Isometry3<f64>> = Vec::new();
     robot.chain.body_frames_into(q, &mut frames).unwrap();
     SAWYER_ARM
@@ -173,9 +155,12 @@ fn when_object_points_lie_where_the_forearm_would_be_expect_another_arm_configur
         .iter()
         .map(|p| Vector3::from(*p))
         .collect();
-    let arm = ArmModel::new(&robot().chain, &SAWYER_ARM).unwrap();
+    let arm = ArmModel::new(&common::sawyer().chain, &SAWYER_ARM).unwrap();
     let mut frames = Vec::new();
-    robot().chain.body_frames_into(&first, &mut frames).unwrap();
+    common::sawyer()
+        .chain
+        .body_frames_into(&first, &mut frames)
+        .unwrap();
     assert!(
         arm.hits(&frames, &obstacle),
         "the cluster is on the forearm"
@@ -192,7 +177,7 @@ fn when_object_points_lie_where_the_forearm_would_be_expect_another_arm_configur
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
     assert!(moved > 0.1, "largest joint difference {moved} rad");
-    robot()
+    common::sawyer()
         .chain
         .body_frames_into(&checked, &mut frames)
         .unwrap();

@@ -6,8 +6,7 @@ mod common;
 
 use flowbot_controller::articulation::ArticulationType;
 use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
-use flowbot_controller::runtime::{Controller, ControllerConfig, TickStatus};
-use flowbot_controller::{JointState, RobotDescription};
+use flowbot_controller::runtime::{ControllerConfig, TickStatus};
 
 /// A panel 0.75 m ahead with a horizontal handle, whose flow points away from the robot (+x).
 struct AwayFromTheRobot;
@@ -28,20 +27,10 @@ impl Perception for AwayFromTheRobot {
 /// Run until the controller finishes (perfect tracking); returns the furthest reference x [m]
 /// while holding the part and the number of articulation segments planned.
 fn run(creeps: usize) -> (f64, usize) {
-    let robot =
-        RobotDescription::from_mjcf(flowbot_robots::sawyer::MJCF, "sawyer.xml", "sawyer").unwrap();
-    let q0: [f64; 7] = robot.pose("neutral").unwrap().try_into().unwrap();
-    let cfg = ControllerConfig {
+    let (mut ctrl, mut state) = common::started(ControllerConfig {
         reach_creep_segments: creeps,
         ..Default::default()
-    };
-    let mut ctrl = Controller::configure(robot, cfg, 60.0).unwrap();
-    let mut state = JointState {
-        position_rad: q0,
-        gripper_opening_m: 0.020833,
-        ..Default::default()
-    };
-    ctrl.activate(&state);
+    });
     let (pts, mask) = common::panel_with_handle();
     let mut perception = AwayFromTheRobot;
     let mut furthest_x = f64::NEG_INFINITY;
@@ -56,7 +45,7 @@ fn run(creeps: usize) -> (f64, usize) {
                 let input = PerceptionInput {
                     points: &pts,
                     mask: &mask,
-                    camera_position: [0.1, -1.0, 1.4],
+                    camera_position: common::CAMERA_M,
                 };
                 ctrl.service(&state, &mut perception, Some(input)).unwrap();
             }
@@ -65,10 +54,7 @@ fn run(creeps: usize) -> (f64, usize) {
         if ctrl.steps_done() > 0 {
             furthest_x = furthest_x.max(ctrl.reference_pose().translation.x);
         }
-        state.time_s += 1e-3;
-        state.position_rad = cmd.position_rad;
-        state.velocity_rad_s = cmd.velocity_rad_s;
-        state.gripper_opening_m = cmd.gripper_opening_m.max(0.011);
+        common::track_perfectly(&mut state, &cmd);
     }
     let segments = ctrl.replans.iter().filter(|r| r.estimate.is_some()).count();
     (furthest_x, segments)

@@ -8,8 +8,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use flowbot_controller::articulation::ArticulationType;
 use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
-use flowbot_controller::runtime::{Controller, ControllerConfig, Phase, TickStatus};
-use flowbot_controller::{JointState, RobotDescription};
+use flowbot_controller::runtime::{ControllerConfig, Phase, TickStatus};
 
 struct Counting;
 
@@ -50,19 +49,9 @@ impl Perception for FakeDrawer {
 
 #[test]
 fn when_the_controller_ticks_through_a_whole_episode_expect_zero_allocations_per_tick() {
-    let robot =
-        RobotDescription::from_mjcf(flowbot_robots::sawyer::MJCF, "sawyer.xml", "sawyer").unwrap();
-    let q0: [f64; 7] = robot.pose("neutral").unwrap().try_into().unwrap();
-    let mut ctrl = Controller::configure(robot, ControllerConfig::default(), 60.0).unwrap();
-    let mut state = JointState {
-        position_rad: q0,
-        gripper_opening_m: 0.020833,
-        ..Default::default()
-    };
-    ctrl.activate(&state);
+    let (mut ctrl, mut state) = common::started(ControllerConfig::default());
     let (pts, mask) = common::panel_with_handle();
     let mut fake = FakeDrawer;
-    let dt = 1e-3;
     let (mut ticks, mut counted, mut allocs) = (0usize, 0usize, 0usize);
     let mut phases = std::collections::BTreeSet::new();
     while ticks < 40_000 {
@@ -83,17 +72,14 @@ fn when_the_controller_ticks_through_a_whole_episode_expect_zero_allocations_per
                 let input = PerceptionInput {
                     points: &pts,
                     mask: &mask,
-                    camera_position: [0.1, -1.0, 1.4],
+                    camera_position: common::CAMERA_M,
                 };
                 ctrl.service(&state, &mut fake, Some(input)).unwrap();
             }
             TickStatus::Running => {}
         }
         // Perfect tracking of the reference; the gripper closes on a 22 mm handle.
-        state.time_s += dt;
-        state.position_rad = cmd.position_rad;
-        state.velocity_rad_s = cmd.velocity_rad_s;
-        state.gripper_opening_m = cmd.gripper_opening_m.max(0.011);
+        common::track_perfectly(&mut state, &cmd);
         if ctrl.phase() == Phase::Articulate && ctrl.steps_done() >= 14 {
             ctrl.request_release();
         }

@@ -1,12 +1,14 @@
 //! Cheap training augmentation: a rotation about the vertical axis through the cloud's centre,
-//! a roll about the camera's line of sight, and a small uniform jitter of the points. Labels
-//! rotate with the points.
+//! a roll about the camera's line of sight, a tilt of prismatic parts' slides towards the
+//! vertical, and a small uniform jitter of the points. Labels rotate with the points.
 //!
 //! Any rigid rotation of a partial cloud is what a camera moved by that rotation would see, so
-//! both rotations keep the clouds physical. The yaw turns the object under the camera; the view
+//! these rotations keep the clouds physical. The yaw turns the object under the camera; the view
 //! roll turns the scene about the line from the camera to the cloud's centre, so a side-hinged
 //! door becomes a drop-down or lift-up one and a sideways slide becomes a vertical one while the
-//! same surfaces stay in view.
+//! same surfaces stay in view. A drawer's slide points at the camera, so the roll leaves it where
+//! it is; the slide tilt turns the scene about the horizontal line across the slide, so a drawer
+//! pulled towards the camera becomes a panel lifted upwards (the camera rising with it).
 
 use rand::Rng;
 
@@ -60,6 +62,21 @@ pub fn rotate_z(cloud: &mut LabelledCloud, angle_rad: f32, centre_m: [f32; 3]) {
     rotate_about(cloud, [0.0, 0.0, 1.0], angle_rad, centre_m);
 }
 
+/// Tilt the slide `axis` of the cloud upwards by `angle_rad` (clamped at the vertical), about the
+/// horizontal line through `centre_m` across it. A vertical slide, or one within 1e-3 of it, is
+/// left as it is.
+pub fn tilt_slide(cloud: &mut LabelledCloud, angle_rad: f32, centre_m: [f32; 3]) {
+    let [x, y, z] = cloud.axis;
+    // axis × ẑ: horizontal, across the slide; a positive turn about it lifts the slide.
+    let h = (x * x + y * y).sqrt();
+    if h < 1e-3 {
+        return;
+    }
+    let elevation = z.atan2(h);
+    let angle = angle_rad.min(std::f32::consts::FRAC_PI_2 - elevation);
+    rotate_about(cloud, [y / h, -x / h, 0.0], angle, centre_m);
+}
+
 /// Augmentation settings.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AugmentConfig {
@@ -71,6 +88,13 @@ pub struct AugmentConfig {
     /// Probability that a cloud is rolled at all (1: every cloud).
     #[serde(default = "always")]
     pub view_roll_probability: f32,
+    /// Largest upward tilt of a prismatic part's slide [rad] (0: off). The tilt is uniform in
+    /// [0, this], about the horizontal line through the centre across the slide.
+    #[serde(default)]
+    pub max_slide_tilt_rad: f32,
+    /// Probability that a prismatic cloud's slide is tilted (revolute clouds never are).
+    #[serde(default)]
+    pub slide_tilt_probability: f32,
     /// Half-width of the uniform per-coordinate jitter [m] (labels are left as they are).
     pub jitter_m: f32,
 }
@@ -87,6 +111,8 @@ impl Default for AugmentConfig {
             // gives the measured effect of each setting).
             max_view_roll_rad: 0.0,
             view_roll_probability: 1.0,
+            max_slide_tilt_rad: 0.0,
+            slide_tilt_probability: 0.0,
             jitter_m: 0.002,
         }
     }
@@ -129,6 +155,15 @@ pub fn augment<R: Rng>(cloud: &LabelledCloud, cfg: &AugmentConfig, rng: &mut R) 
         if n > 1e-6 {
             rotate_about(&mut out, [d[0] / n, d[1] / n, d[2] / n], roll, c);
         }
+    }
+    // Drawn only when the tilt is on and the part slides, so other runs keep their random stream.
+    if cfg.max_slide_tilt_rad > 0.0
+        && cfg.slide_tilt_probability > 0.0
+        && out.joint_type == crate::cloud::PRISMATIC
+        && rng.random::<f32>() < cfg.slide_tilt_probability
+    {
+        let tilt = rng.random_range(0.0..=cfg.max_slide_tilt_rad);
+        tilt_slide(&mut out, tilt, c);
     }
     if cfg.jitter_m > 0.0 {
         for p in &mut out.input.points {
@@ -176,6 +211,7 @@ mod tests {
             max_view_roll_rad: 3.0,
             view_roll_probability: 1.0,
             jitter_m: 0.0,
+            ..AugmentConfig::default()
         };
         let after = augment(&before, &cfg, &mut rng);
         assert!(after.axis != before.axis, "a roll happened");
@@ -216,6 +252,7 @@ mod tests {
                 max_view_roll_rad: std::f32::consts::FRAC_PI_2,
                 view_roll_probability: p,
                 jitter_m: 0.0,
+                ..AugmentConfig::default()
             };
             // The hinge is vertical: a yaw keeps it so, a roll tilts it.
             (0..200)
@@ -246,5 +283,74 @@ mod tests {
         assert!((c.axis[1].abs() - 1.0).abs() < 1e-6, "axis {:?}", c.axis);
         let d = [c.camera_m[0] + 1.0, c.camera_m[1], c.camera_m[2]];
         assert!(dot(&d, &d) < 1e-10, "camera {:?}", c.camera_m);
+    }
+
+    /// A drawer pulled along −x towards a camera at −x, raised 0.5 m.
+    fn drawer() -> LabelledCloud {
+        let mut c = cloud();
+        c.joint_type = crate::cloud::PRISMATIC;
+        c.axis = [-1.0, 0.0, 0.0];
+        c.flow = vec![[-1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [0.0; 3]];
+        c.projection = vec![[0.0; 3]; 3];
+        c
+    }
+
+    #[test]
+    fn when_a_drawer_is_tilted_a_quarter_turn_expect_a_vertical_lift_seen_from_above() {
+        let mut c = drawer();
+        let centre_m = centre(&c);
+        tilt_slide(&mut c, std::f32::consts::FRAC_PI_2, centre_m);
+        assert!((c.axis[2] - 1.0).abs() < 1e-6, "axis {:?}", c.axis);
+        for i in 0..2 {
+            assert!((c.flow[i][2] - 1.0).abs() < 1e-6, "flow {:?}", c.flow[i]);
+            assert_eq!(c.projection[i], [0.0; 3]);
+        }
+        // The camera (in front, 0.5 m up) turns with the scene: it ends above the part.
+        assert!(c.camera_m[2] > centre_m[2] + 1.0, "camera {:?}", c.camera_m);
+        // A further tilt stops at the vertical instead of tipping the slide over.
+        tilt_slide(&mut c, 0.5, centre_m);
+        assert!((c.axis[2] - 1.0).abs() < 1e-6, "axis {:?}", c.axis);
+    }
+
+    #[test]
+    fn when_the_slide_tilt_is_on_expect_only_prismatic_clouds_tilted_upwards() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let cfg = AugmentConfig {
+            max_yaw_rad: std::f32::consts::PI,
+            max_slide_tilt_rad: std::f32::consts::FRAC_PI_2,
+            slide_tilt_probability: 0.5,
+            jitter_m: 0.0,
+            ..AugmentConfig::default()
+        };
+        let mut tilted = 0;
+        for _ in 0..200 {
+            let r = augment(&drawer(), &cfg, &mut rng);
+            assert!(r.axis[2] >= -1e-6, "a slide tilted downwards: {:?}", r.axis);
+            if r.axis[2] > 1e-4 {
+                tilted += 1;
+            }
+            // Still a rigid motion of the labels: every flow is the slide direction.
+            for i in 0..2 {
+                let d = dot(&r.flow[i], &r.axis);
+                assert!(
+                    (d - 1.0).abs() < 1e-5,
+                    "flow {:?} axis {:?}",
+                    r.flow[i],
+                    r.axis
+                );
+            }
+            // A revolute cloud's vertical hinge is never tilted.
+            let door = augment(&cloud(), &cfg, &mut rng);
+            assert!(
+                (door.axis[2] - 1.0).abs() < 1e-5,
+                "door axis {:?}",
+                door.axis
+            );
+        }
+        assert!(
+            (70..=130).contains(&tilted),
+            "{tilted} of 200 tilted at p = 0.5"
+        );
     }
 }

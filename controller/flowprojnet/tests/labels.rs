@@ -17,12 +17,14 @@ fn projection_of(c: &LabelledCloud, i: usize) -> [f32; 3] {
 }
 
 #[test]
-fn when_rotated_about_z_and_the_view_expect_projection_labels_still_match_axis() {
+fn when_rotated_about_z_the_view_and_the_slide_expect_projection_labels_still_match_axis() {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let cfg = AugmentConfig {
         max_yaw_rad: std::f32::consts::PI,
         max_view_roll_rad: std::f32::consts::PI,
         view_roll_probability: 1.0,
+        max_slide_tilt_rad: std::f32::consts::FRAC_PI_2,
+        slide_tilt_probability: 1.0,
         jitter_m: 0.0,
     };
     for prismatic in [false, true] {

@@ -1,5 +1,49 @@
 //! Fixtures shared by the controller's integration tests.
 
+// Each test file compiles this module on its own and uses only some of it.
+#![allow(dead_code)]
+
+use flowbot_controller::runtime::{Controller, ControllerConfig};
+use flowbot_controller::{JointCommand, JointState, RobotDescription};
+
+/// Camera position handed to the controller with every observation [m].
+pub const CAMERA_M: [f64; 3] = [0.1, -1.0, 1.4];
+
+/// Gripper opening at the start [m] (fully open).
+const GRIPPER_OPEN_M: f64 = 0.020833;
+
+/// Opening at which the fingers stop on a handle bar [m].
+const GRIPPER_ON_BAR_M: f64 = 0.011;
+
+/// The Sawyer as the twin describes it.
+pub fn sawyer() -> RobotDescription {
+    RobotDescription::from_mjcf(flowbot_robots::sawyer::MJCF, "sawyer.xml", "sawyer").unwrap()
+}
+
+/// A Sawyer controller configured with `cfg` (a 60 s track) and activated at the neutral pose
+/// with the gripper open, and that state.
+pub fn started(cfg: ControllerConfig) -> (Controller, JointState<7>) {
+    let robot = sawyer();
+    let q0: [f64; 7] = robot.pose("neutral").unwrap().try_into().unwrap();
+    let mut ctrl = Controller::configure(robot, cfg, 60.0).unwrap();
+    let state = JointState {
+        position_rad: q0,
+        gripper_opening_m: GRIPPER_OPEN_M,
+        ..Default::default()
+    };
+    ctrl.activate(&state);
+    (ctrl, state)
+}
+
+/// Perfect tracking for one 1 ms tick: the arm is where it was commanded, and the fingers stop
+/// on the handle bar.
+pub fn track_perfectly(state: &mut JointState<7>, cmd: &JointCommand<7>) {
+    state.time_s += 1e-3;
+    state.position_rad = cmd.position_rad;
+    state.velocity_rad_s = cmd.velocity_rad_s;
+    state.gripper_opening_m = cmd.gripper_opening_m.max(GRIPPER_ON_BAR_M);
+}
+
 /// A flat panel 0.75 m ahead of the robot (the plane x = 0.75, 0.41 × 0.135 m) with a
 /// horizontal handle bar 35 mm in front of it; every point is on the part.
 pub fn panel_with_handle() -> (Vec<[f64; 3]>, Vec<bool>) {

@@ -57,6 +57,13 @@ pub struct TrainCmd {
     /// Probability that a training cloud is rolled (with `--max-view-roll-deg`).
     #[arg(long, default_value_t = 1.0, value_parser = parse_probability)]
     view_roll_probability: f32,
+    /// Largest upward tilt of a prismatic part's slide [deg] (0: off), uniform in [0, D]: a drawer
+    /// pulled towards the camera becomes a lid lifted upwards.
+    #[arg(long, default_value_t = 0.0, value_parser = parse_tilt_deg)]
+    max_slide_tilt_deg: f32,
+    /// Probability that a prismatic training cloud's slide is tilted (with `--max-slide-tilt-deg`).
+    #[arg(long, default_value_t = 0.5, value_parser = parse_tilt_probability)]
+    slide_tilt_probability: f32,
     /// Network configuration (JSON); default: the built-in one.
     #[arg(long, value_name = "FILE")]
     model_config: Option<PathBuf>,
@@ -107,6 +114,8 @@ impl TrainCmd {
             augment: (!self.no_augment).then(|| AugmentConfig {
                 max_view_roll_rad: self.max_view_roll_deg.to_radians(),
                 view_roll_probability: self.view_roll_probability,
+                max_slide_tilt_rad: self.max_slide_tilt_deg.to_radians(),
+                slide_tilt_probability: self.slide_tilt_probability,
                 ..AugmentConfig::default()
             }),
             model,
@@ -138,22 +147,60 @@ impl TrainCmd {
 
 /// `--max-view-roll-deg`: a finite angle in [0, 180].
 fn parse_roll_deg(s: &str) -> Result<f32, String> {
+    number_in("--max-view-roll-deg", s, 0.0..=180.0)
+}
+
+/// A number in `range`, named by its flag in the error.
+fn number_in(flag: &str, s: &str, range: std::ops::RangeInclusive<f32>) -> Result<f32, String> {
     let v: f32 = s
         .parse()
-        .map_err(|e| format!("--max-view-roll-deg: {s:?} is not a number ({e})"))?;
-    if !(0.0..=180.0).contains(&v) {
-        return Err(format!("--max-view-roll-deg: {v} is outside [0, 180]"));
+        .map_err(|e| format!("{flag}: {s:?} is not a number ({e})"))?;
+    if !range.contains(&v) {
+        return Err(format!(
+            "{flag}: {v} is outside [{}, {}]",
+            range.start(),
+            range.end()
+        ));
     }
     Ok(v)
 }
 
 /// `--view-roll-probability`: a probability in [0, 1].
 fn parse_probability(s: &str) -> Result<f32, String> {
-    let v: f32 = s
-        .parse()
-        .map_err(|e| format!("--view-roll-probability: {s:?} is not a number ({e})"))?;
-    if !(0.0..=1.0).contains(&v) {
-        return Err(format!("--view-roll-probability: {v} is outside [0, 1]"));
+    number_in("--view-roll-probability", s, 0.0..=1.0)
+}
+
+/// `--max-slide-tilt-deg`: an angle in [0, 90].
+fn parse_tilt_deg(s: &str) -> Result<f32, String> {
+    number_in("--max-slide-tilt-deg", s, 0.0..=90.0)
+}
+
+/// `--slide-tilt-probability`: a probability in [0, 1].
+fn parse_tilt_probability(s: &str) -> Result<f32, String> {
+    number_in("--slide-tilt-probability", s, 0.0..=1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn when_an_augmentation_value_is_out_of_range_expect_an_error_naming_the_flag() {
+        let e = parse_tilt_deg("120").unwrap_err();
+        assert!(
+            e.contains("--max-slide-tilt-deg") && e.contains("[0, 90]"),
+            "{e}"
+        );
+        let e = parse_tilt_probability("NaN").unwrap_err();
+        assert!(e.contains("--slide-tilt-probability"), "{e}");
+        let e = parse_probability("x").unwrap_err();
+        assert!(
+            e.contains("--view-roll-probability") && e.contains("not a number"),
+            "{e}"
+        );
+        let e = parse_roll_deg("-1").unwrap_err();
+        assert!(e.contains("--max-view-roll-deg"), "{e}");
+        assert_eq!(parse_tilt_deg("90"), Ok(90.0));
+        assert_eq!(parse_tilt_probability("0.5"), Ok(0.5));
     }
-    Ok(v)
 }
