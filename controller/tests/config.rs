@@ -43,3 +43,16 @@ fn when_the_horizon_is_zero_or_the_rate_is_too_high_expect_an_error_naming_the_f
     });
     assert!(msg.contains("rate_hz"), "{msg}");
 }
+
+#[test]
+fn when_the_strong_flow_fraction_is_not_a_fraction_expect_an_error_naming_it() {
+    for bad in [0.0, -0.5, 1.2, f64::NAN] {
+        let mut cfg = ControllerConfig::default();
+        cfg.contact.strong_flow_fraction = bad;
+        let msg = refused(cfg);
+        assert!(msg.contains("contact.strong_flow_fraction"), "{msg}");
+    }
+    let mut cfg = ControllerConfig::default();
+    cfg.contact.strong_flow_fraction = 1.0;
+    cfg.validate().unwrap();
+}

@@ -3,9 +3,13 @@
 //! The masked part's points are fitted with a plane (PCA; normal oriented toward the camera). Points
 //! that stand out of that plane by more than `handle_min_height_m` are handle candidates; without
 //! a handle, points within `edge_band_m` of the part's extent along its largest-flow direction are
-//! panel-edge candidates. Among the candidates the contact is the max-flow point, or the mean of the
-//! top-k points by flow magnitude. The gripper approaches against the plane normal, with its jaws
-//! closing across the handle bar (or across the panel).
+//! panel-edge candidates. Among the candidates, those whose flow is within `strong_flow_fraction`
+//! of the largest count as equally good for the motion, and the contact is the mean of the top-k of
+//! them nearest their centroid. Along a handle bar the exact flow is uniform (the bar runs along
+//! the hinge, or the part slides); a predicted flow is not, and a narrow band (5 %) would put the
+//! contact near one end of the bar, where the fingers meet a stand-off post or the part. The
+//! gripper approaches against the plane normal, with its jaws closing across the handle bar (or
+//! across the panel).
 
 use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Vector3};
 use serde::{Deserialize, Serialize};
@@ -24,6 +28,9 @@ pub struct ContactConfig {
     pub edge_band_m: f64,
     /// How far the grasp point sits behind the observed surface, along the line of sight [m].
     pub grasp_depth_m: f64,
+    /// Candidates whose flow magnitude is at least this fraction of the largest count as equally
+    /// good for the motion; the contact is taken among them nearest their centroid.
+    pub strong_flow_fraction: f64,
 }
 
 impl Default for ContactConfig {
@@ -34,6 +41,7 @@ impl Default for ContactConfig {
             handle_min_points: 4,
             edge_band_m: 0.02,
             grasp_depth_m: 0.008,
+            strong_flow_fraction: 0.8,
         }
     }
 }
@@ -179,14 +187,14 @@ pub fn select_contact_with_hint(
     if flow_of(cands[0]).norm() <= 0.0 {
         return Err(ContactError::ZeroFlow);
     }
-    // Candidates within 5 % of the largest flow are equally good for the motion (for a prismatic
-    // part: all of them); among those take the k nearest their centroid, so that the jaws close
-    // on the middle of the handle rather than on its end or a stand-off post.
+    // Candidates near the largest flow (by default within 20 %) are equally good for the motion
+    // (for a prismatic part: all of them); among those take the k nearest their centroid, so
+    // that the jaws close on the middle of the handle rather than on its end or a stand-off post.
     let fmax = flow_of(cands[0]).norm();
     let strong: Vec<usize> = cands
         .iter()
         .copied()
-        .filter(|&j| flow_of(j).norm() >= 0.95 * fmax)
+        .filter(|&j| flow_of(j).norm() >= cfg.strong_flow_fraction * fmax)
         .collect();
     let centre = strong.iter().map(|&j| pts[j]).sum::<Vector3<f64>>() / strong.len() as f64;
     let mut near = strong.clone();

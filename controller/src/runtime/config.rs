@@ -275,6 +275,14 @@ impl ControllerConfig {
                 reason: "must be a fraction within 0 … 1",
             });
         }
+        let f = self.contact.strong_flow_fraction;
+        if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+            return Err(ConfigError {
+                field: "contact.strong_flow_fraction",
+                value: f,
+                reason: "must be a fraction within (0, 1]",
+            });
+        }
         for (field, v) in [
             ("free_motion.velocity", self.free_motion.velocity),
             ("free_motion.acceleration", self.free_motion.acceleration),
