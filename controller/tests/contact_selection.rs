@@ -47,9 +47,10 @@ fn contact_y(strong_flow_fraction: f64) -> f64 {
 }
 
 #[test]
-fn when_the_flow_falls_along_the_bar_expect_the_default_contact_near_the_bars_middle() {
+fn when_the_flow_falls_along_the_bar_and_the_band_is_wide_expect_the_contact_near_the_bars_middle()
+{
     let middle = 0.5 * (BAR_Y_M.0 + BAR_Y_M.1);
-    let y = contact_y(ContactConfig::default().strong_flow_fraction);
+    let y = contact_y(0.8);
     assert!(
         (y - middle).abs() < 0.01,
         "contact y {y}, bar middle {middle}"
@@ -59,7 +60,7 @@ fn when_the_flow_falls_along_the_bar_expect_the_default_contact_near_the_bars_mi
 #[test]
 fn when_only_the_top_five_percent_of_the_flow_counts_expect_the_contact_pulled_towards_the_end() {
     let middle = 0.5 * (BAR_Y_M.0 + BAR_Y_M.1);
-    let y = contact_y(0.95);
+    let y = contact_y(ContactConfig::default().strong_flow_fraction);
     assert!(
         y < middle - 0.03,
         "contact y {y}: expected towards the strong end"

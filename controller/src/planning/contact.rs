@@ -3,11 +3,12 @@
 //! The masked part's points are fitted with a plane (PCA; normal oriented toward the camera). Points
 //! that stand out of that plane by more than `handle_min_height_m` are handle candidates; without
 //! a handle, points within `edge_band_m` of the part's extent along its largest-flow direction are
-//! panel-edge candidates. Among the candidates, those whose flow is within `strong_flow_fraction`
+//! panel-edge candidates. Among the candidates, those whose flow is at least `strong_flow_fraction`
 //! of the largest count as equally good for the motion, and the contact is the mean of the top-k of
 //! them nearest their centroid. Along a handle bar the exact flow is uniform (the bar runs along
-//! the hinge, or the part slides); a predicted flow is not, and a narrow band (5 %) would put the
-//! contact near one end of the bar, where the fingers meet a stand-off post or the part. The
+//! the hinge, or the part slides); a predicted flow often is not, and the default band (5 %) then
+//! puts the contact towards one end of the bar. A wider band (0.8) centres it again; measured on
+//! the benchmark with the shipped weights it trades categories rather than gaining (README). The
 //! gripper approaches against the plane normal, with its jaws closing across the handle bar (or
 //! across the panel).
 
@@ -41,7 +42,7 @@ impl Default for ContactConfig {
             handle_min_points: 4,
             edge_band_m: 0.02,
             grasp_depth_m: 0.008,
-            strong_flow_fraction: 0.8,
+            strong_flow_fraction: 0.95,
         }
     }
 }
@@ -187,7 +188,7 @@ pub fn select_contact_with_hint(
     if flow_of(cands[0]).norm() <= 0.0 {
         return Err(ContactError::ZeroFlow);
     }
-    // Candidates near the largest flow (by default within 20 %) are equally good for the motion
+    // Candidates near the largest flow (by default within 5 %) are equally good for the motion
     // (for a prismatic part: all of them); among those take the k nearest their centroid, so
     // that the jaws close on the middle of the handle rather than on its end or a stand-off post.
     let fmax = flow_of(cands[0]).norm();
