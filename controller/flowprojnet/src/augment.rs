@@ -1,6 +1,7 @@
 //! Cheap training augmentation: a rotation about the vertical axis through the cloud's centre,
 //! a roll about the camera's line of sight, a tilt of prismatic parts' slides towards the
-//! vertical, and a small uniform jitter of the points. Labels rotate with the points.
+//! vertical, a resize of the object (uniform, and a stretch along the joint axis), and a small
+//! uniform jitter of the points. Labels rotate with the points.
 //!
 //! Any rigid rotation of a partial cloud is what a camera moved by that rotation would see, so
 //! these rotations keep the clouds physical. The yaw turns the object under the camera; the view
@@ -9,6 +10,13 @@
 //! same surfaces stay in view. A drawer's slide points at the camera, so the roll leaves it where
 //! it is; the slide tilt turns the scene about the horizontal line across the slide, so a drawer
 //! pulled towards the camera becomes a panel lifted upwards (the camera rising with it).
+//!
+//! The resize is an affine map of the whole scene, camera included, about the cloud's centre, so
+//! what the moved camera sees of the resized object is exactly the resized cloud (affine maps
+//! keep lines of sight straight). It scales every length by s and the lengths along the joint
+//! axis by a further factor a: a door becomes taller or shorter, a drawer deeper or shallower. The
+//! labels stay exact: the flow is ω × (p − v) normalised over the part (revolute) or ±ω
+//! (prismatic), unchanged by this map; the projection is perpendicular to ω and scales by s.
 
 use rand::Rng;
 
@@ -95,12 +103,56 @@ pub struct AugmentConfig {
     /// Probability that a prismatic cloud's slide is tilted (revolute clouds never are).
     #[serde(default)]
     pub slide_tilt_probability: f32,
+    /// Largest uniform scale factor of the scene either way [1] (1: off): the factor is
+    /// log-uniform in [1/this, this].
+    #[serde(default = "always")]
+    pub max_scale: f32,
+    /// Largest further stretch along the joint axis either way [1] (1: off), log-uniform in
+    /// [1/this, this].
+    #[serde(default = "always")]
+    pub max_axis_stretch: f32,
     /// Half-width of the uniform per-coordinate jitter [m] (labels are left as they are).
     pub jitter_m: f32,
 }
 
 fn always() -> f32 {
     1.0
+}
+
+/// Resize the scene about `centre_m`: every length scales by `scale`, and the component along the
+/// joint axis by a further `axis_stretch`. Points, the joint origin and the camera move; the
+/// projection scales by `scale`; flow and axis are unchanged (see the module notes).
+pub fn resize(cloud: &mut LabelledCloud, scale: f32, axis_stretch: f32, centre_m: [f32; 3]) {
+    let w = cloud.axis;
+    let map = |p: &[f32; 3]| {
+        let d = [p[0] - centre_m[0], p[1] - centre_m[1], p[2] - centre_m[2]];
+        let along = (axis_stretch - 1.0) * (d[0] * w[0] + d[1] * w[1] + d[2] * w[2]);
+        [
+            centre_m[0] + scale * (d[0] + along * w[0]),
+            centre_m[1] + scale * (d[1] + along * w[1]),
+            centre_m[2] + scale * (d[2] + along * w[2]),
+        ]
+    };
+    for p in &mut cloud.input.points {
+        *p = map(p);
+    }
+    cloud.origin_m = map(&cloud.origin_m);
+    cloud.camera_m = map(&cloud.camera_m);
+    for r in &mut cloud.projection {
+        for x in r.iter_mut() {
+            *x *= scale;
+        }
+    }
+}
+
+/// A log-uniform factor in [1/max, max]; no draw when `max` is 1 (off).
+fn log_uniform<R: Rng>(max: f32, rng: &mut R) -> f32 {
+    if max > 1.0 {
+        let l = max.ln();
+        rng.random_range(-l..=l).exp()
+    } else {
+        1.0
+    }
 }
 
 impl Default for AugmentConfig {
@@ -113,6 +165,8 @@ impl Default for AugmentConfig {
             view_roll_probability: 1.0,
             max_slide_tilt_rad: 0.0,
             slide_tilt_probability: 0.0,
+            max_scale: 1.0,
+            max_axis_stretch: 1.0,
             jitter_m: 0.002,
         }
     }
@@ -164,6 +218,12 @@ pub fn augment<R: Rng>(cloud: &LabelledCloud, cfg: &AugmentConfig, rng: &mut R) 
     {
         let tilt = rng.random_range(0.0..=cfg.max_slide_tilt_rad);
         tilt_slide(&mut out, tilt, c);
+    }
+    // Drawn only when on, so other recipes keep their random stream.
+    let scale = log_uniform(cfg.max_scale, rng);
+    let stretch = log_uniform(cfg.max_axis_stretch, rng);
+    if scale != 1.0 || stretch != 1.0 {
+        resize(&mut out, scale, stretch, c);
     }
     if cfg.jitter_m > 0.0 {
         for p in &mut out.input.points {
@@ -352,5 +412,130 @@ mod tests {
             (70..=130).contains(&tilted),
             "{tilted} of 200 tilted at p = 0.5"
         );
+    }
+
+    #[test]
+    fn when_the_scene_is_resized_expect_labels_that_match_the_moved_joint() {
+        // A door hinged on a tilted axis: the labels recomputed from the moved joint must equal
+        // the resized labels.
+        let n = |v: [f32; 3]| {
+            let l = dot(&v, &v).sqrt();
+            [v[0] / l, v[1] / l, v[2] / l]
+        };
+        let w = n([0.3, -0.2, 1.0]);
+        let o = [0.9, 0.1, 0.0];
+        let pts = [[1.0, 0.3, 0.2], [1.2, 0.5, 0.6], [1.1, 0.2, -0.3]];
+        let label = |p: [f32; 3], o: [f32; 3]| {
+            let d = [p[0] - o[0], p[1] - o[1], p[2] - o[2]];
+            let f = [
+                w[1] * d[2] - w[2] * d[1],
+                w[2] * d[0] - w[0] * d[2],
+                w[0] * d[1] - w[1] * d[0],
+            ];
+            let a = dot(&d, &w);
+            (f, [a * w[0] - d[0], a * w[1] - d[1], a * w[2] - d[2]])
+        };
+        let labelled = |pts: &[[f32; 3]], o: [f32; 3]| {
+            let raw: Vec<_> = pts.iter().map(|p| label(*p, o)).collect();
+            let max = raw
+                .iter()
+                .map(|(f, _)| dot(f, f).sqrt())
+                .fold(0.0, f32::max);
+            raw.iter()
+                .map(|(f, r)| ([f[0] / max, f[1] / max, f[2] / max], *r))
+                .collect::<Vec<_>>()
+        };
+        let lab = labelled(&pts, o);
+        let mut c = LabelledCloud {
+            input: CloudInput {
+                points: pts.to_vec(),
+                mask: vec![true; 3],
+                num_valid: 3,
+            },
+            flow: lab.iter().map(|l| l.0).collect(),
+            projection: lab.iter().map(|l| l.1).collect(),
+            joint_type: crate::cloud::REVOLUTE,
+            axis: w,
+            origin_m: o,
+            camera_m: [-1.0, 0.0, 0.5],
+        };
+        let centre_m = centre(&c);
+        resize(&mut c, 1.3, 0.7, centre_m);
+        assert_eq!(c.axis, w);
+        let expect = labelled(&c.input.points, c.origin_m);
+        for (i, (f, r)) in expect.iter().enumerate() {
+            for k in 0..3 {
+                assert!(
+                    (c.flow[i][k] - f[k]).abs() < 1e-5,
+                    "flow {i}: {:?} vs {f:?}",
+                    c.flow[i]
+                );
+                assert!(
+                    (c.projection[i][k] - r[k]).abs() < 1e-5,
+                    "projection {i}: {:?} vs {r:?}",
+                    c.projection[i]
+                );
+            }
+        }
+        // Lengths across the axis scale by 1.3; along it by 1.3 · 0.7.
+        let d0 = [
+            pts[1][0] - pts[0][0],
+            pts[1][1] - pts[0][1],
+            pts[1][2] - pts[0][2],
+        ];
+        let p = &c.input.points;
+        let d1 = [p[1][0] - p[0][0], p[1][1] - p[0][1], p[1][2] - p[0][2]];
+        assert!((dot(&d1, &w) - 1.3 * 0.7 * dot(&d0, &w)).abs() < 1e-5);
+        // The camera moved with the scene: the midpoint of the line of sight from the camera to
+        // a point lands on the line of sight between the moved camera and the moved point.
+        let cam0 = [-1.0f32, 0.0, 0.5];
+        let mid0 = [
+            (cam0[0] + pts[0][0]) / 2.0,
+            (cam0[1] + pts[0][1]) / 2.0,
+            (cam0[2] + pts[0][2]) / 2.0,
+        ];
+        let mut on_sight = c.clone();
+        on_sight.axis = w;
+        on_sight.input.points = vec![mid0];
+        on_sight.projection = vec![[0.0; 3]];
+        resize(&mut on_sight, 1.3, 0.7, centre_m);
+        for k in 0..3 {
+            let m = (c.camera_m[k] + p[0][k]) / 2.0;
+            assert!((on_sight.input.points[0][k] - m).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn when_the_resize_is_on_expect_factors_within_the_bounds_and_off_resizes_nothing() {
+        use rand::SeedableRng;
+        let cfg = AugmentConfig {
+            max_yaw_rad: 0.0,
+            max_scale: 1.25,
+            max_axis_stretch: 1.5,
+            jitter_m: 0.0,
+            ..AugmentConfig::default()
+        };
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let before = cloud();
+        let mut grew = 0;
+        for _ in 0..200 {
+            let after = augment(&before, &cfg, &mut rng);
+            // The first projection is perpendicular to the vertical hinge: it scales by s only.
+            let s = after.projection[0][0] / before.projection[0][0];
+            assert!((1.0 / 1.25 - 1e-5..=1.25 + 1e-5).contains(&s), "scale {s}");
+            if s > 1.0 {
+                grew += 1;
+            }
+            assert_eq!(after.flow, before.flow);
+        }
+        assert!((70..=130).contains(&grew), "{grew} of 200 grew");
+        // Off (the default): nothing is resized.
+        let off = AugmentConfig {
+            max_yaw_rad: 0.0,
+            jitter_m: 0.0,
+            ..AugmentConfig::default()
+        };
+        let after = augment(&before, &off, &mut rng);
+        assert_eq!(after, before);
     }
 }

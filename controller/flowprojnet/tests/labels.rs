@@ -17,7 +17,7 @@ fn projection_of(c: &LabelledCloud, i: usize) -> [f32; 3] {
 }
 
 #[test]
-fn when_rotated_about_z_the_view_and_the_slide_expect_projection_labels_still_match_axis() {
+fn when_rotated_tilted_and_resized_expect_projection_labels_still_match_axis() {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let cfg = AugmentConfig {
         max_yaw_rad: std::f32::consts::PI,
@@ -25,6 +25,8 @@ fn when_rotated_about_z_the_view_and_the_slide_expect_projection_labels_still_ma
         view_roll_probability: 1.0,
         max_slide_tilt_rad: std::f32::consts::FRAC_PI_2,
         slide_tilt_probability: 1.0,
+        max_scale: 1.4,
+        max_axis_stretch: 1.5,
         jitter_m: 0.0,
     };
     for prismatic in [false, true] {

@@ -64,6 +64,14 @@ pub struct TrainCmd {
     /// Probability that a prismatic training cloud's slide is tilted (with `--max-slide-tilt-deg`).
     #[arg(long, default_value_t = 0.5, value_parser = parse_tilt_probability)]
     slide_tilt_probability: f32,
+    /// Largest uniform resize of the scene either way [1] (1: off), log-uniform in [1/S, S],
+    /// about the cloud's centre, camera included.
+    #[arg(long, default_value_t = 1.0, value_parser = parse_scale)]
+    max_scale: f32,
+    /// Largest further stretch along the joint axis either way [1] (1: off), log-uniform in
+    /// [1/S, S]: taller or shorter doors, deeper or shallower drawers.
+    #[arg(long, default_value_t = 1.0, value_parser = parse_axis_stretch)]
+    max_axis_stretch: f32,
     /// Network configuration (JSON); default: the built-in one.
     #[arg(long, value_name = "FILE")]
     model_config: Option<PathBuf>,
@@ -116,6 +124,8 @@ impl TrainCmd {
                 view_roll_probability: self.view_roll_probability,
                 max_slide_tilt_rad: self.max_slide_tilt_deg.to_radians(),
                 slide_tilt_probability: self.slide_tilt_probability,
+                max_scale: self.max_scale,
+                max_axis_stretch: self.max_axis_stretch,
                 ..AugmentConfig::default()
             }),
             model,
@@ -180,6 +190,16 @@ fn parse_tilt_probability(s: &str) -> Result<f32, String> {
     number_in("--slide-tilt-probability", s, 0.0..=1.0)
 }
 
+/// `--max-scale`: a factor in [1, 2].
+fn parse_scale(s: &str) -> Result<f32, String> {
+    number_in("--max-scale", s, 1.0..=2.0)
+}
+
+/// `--max-axis-stretch`: a factor in [1, 2].
+fn parse_axis_stretch(s: &str) -> Result<f32, String> {
+    number_in("--max-axis-stretch", s, 1.0..=2.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -200,6 +220,11 @@ mod tests {
         );
         let e = parse_roll_deg("-1").unwrap_err();
         assert!(e.contains("--max-view-roll-deg"), "{e}");
+        let e = parse_scale("0.8").unwrap_err();
+        assert!(e.contains("--max-scale") && e.contains("[1, 2]"), "{e}");
+        let e = parse_axis_stretch("inf").unwrap_err();
+        assert!(e.contains("--max-axis-stretch"), "{e}");
+        assert_eq!(parse_axis_stretch("1.5"), Ok(1.5));
         assert_eq!(parse_tilt_deg("90"), Ok(90.0));
         assert_eq!(parse_tilt_probability("0.5"), Ok(0.5));
     }
