@@ -90,6 +90,8 @@ pub struct EpisodeMetrics {
     pub wall_time_s: f64,
     /// Observations that led to a plan (first grasp plan included).
     pub replans: usize,
+    /// Lost grasps recovered by a new grasp (`ControllerConfig::max_regrasps`).
+    pub regrasps: usize,
     /// Articulation steps executed.
     pub steps: usize,
     /// Grasp-site path length [m].
@@ -248,6 +250,11 @@ pub fn run_episode_with(
         if status == TickStatus::Done {
             break;
         }
+        if ctrl.pending() != Pending::Observation {
+            // An observation in flight is dropped once nobody waits for it (a grasp lost while
+            // a replan was pending): the next request takes a fresh one.
+            waiting = None;
+        }
         if status == TickStatus::NeedsService && ctrl.pending() != Pending::None {
             match (ctrl.pending(), &waiting) {
                 (Pending::Observation, None) => {
@@ -381,6 +388,7 @@ pub fn run_episode_with(
         sim_time_s: twin.time_s(),
         wall_time_s: wall.elapsed().as_secs_f64(),
         replans,
+        regrasps: ctrl.regrasps_done(),
         steps: ctrl.steps_done(),
         ee_path_length_m: path_len,
         ee_rms_jerk_m_s3: if jerk_sq.1 > 0 {

@@ -94,6 +94,9 @@ impl Default for ImpedanceConfig {
     }
 }
 
+/// Largest accepted `max_regrasps`.
+pub const MAX_REGRASPS: usize = 5;
+
 /// Everything the controller needs besides the robot description.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -124,6 +127,10 @@ pub struct ControllerConfig {
     pub grasp_min_opening_m: f64,
     /// Change of the held gripper opening that counts as a lost grasp [m].
     pub grasp_slip_m: f64,
+    /// How many times a lost grasp (the part slipped out, or the jaws closed on nothing) is
+    /// recovered instead of faulting: stop, open, back off, observe again and grasp anew, keeping
+    /// the steps done so far (0: every lost grasp is a `grasp_lost` fault).
+    pub max_regrasps: usize,
     /// Tracking error that counts as "not following the plan" [m].
     pub no_progress_error_m: f64,
     /// How long the tracking error may exceed it [s].
@@ -186,6 +193,7 @@ impl Default for ControllerConfig {
             gripper_time_s: 0.6,
             grasp_min_opening_m: 0.002,
             grasp_slip_m: 0.003,
+            max_regrasps: 0,
             no_progress_error_m: 0.08,
             no_progress_time_s: 1.0,
             timeout_s: 90.0,
@@ -258,6 +266,13 @@ impl ControllerConfig {
                 field: "max_steps",
                 value: 0.0,
                 reason: "must be at least 1",
+            });
+        }
+        if self.max_regrasps > MAX_REGRASPS {
+            return Err(ConfigError {
+                field: "max_regrasps",
+                value: self.max_regrasps as f64,
+                reason: "must be at most 5 (each attempt costs an observation and an approach)",
             });
         }
         if self.rate_hz < 50.0 || self.rate_hz > 10_000.0 {

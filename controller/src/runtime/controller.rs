@@ -179,6 +179,10 @@ pub struct Controller {
     off_track_since: Option<f64>,
     force_high_since: Option<f64>,
     release_requested: bool,
+    /// A lost grasp is being recovered: stop, release, back off, observe and grasp again.
+    regrasp_pending: bool,
+    /// Lost grasps recovered so far.
+    regrasps_done: usize,
     /// Gripper opening measured when the grasp closed [m].
     held_opening_m: f64,
     /// Per-replan log (appended outside the tick).
@@ -243,6 +247,8 @@ impl Controller {
             off_track_since: None,
             force_high_since: None,
             release_requested: false,
+            regrasp_pending: false,
+            regrasps_done: 0,
             held_opening_m: 0.0,
             replans: Vec::new(),
             fault: None,
@@ -338,6 +344,11 @@ impl Controller {
         self.steps_done
     }
 
+    /// Lost grasps recovered so far (see `ControllerConfig::max_regrasps`).
+    pub fn regrasps_done(&self) -> usize {
+        self.regrasps_done
+    }
+
     /// Largest unclamped compliance force seen [N].
     pub fn peak_force_n(&self) -> f64 {
         self.peak_force_n
@@ -351,6 +362,28 @@ impl Controller {
     /// Ask the controller to finish: release the part at the end of the current tick.
     pub fn request_release(&mut self) {
         self.release_requested = true;
+    }
+
+    /// A lost grasp: recover it if attempts are left (true), else the caller faults (false).
+    /// Moving along a segment, the reference first stops smoothly; the release, the back-off
+    /// (the retreat) and a new observation follow.
+    fn try_regrasp(&mut self, now: f64) -> bool {
+        if self.regrasps_done >= self.cfg.max_regrasps {
+            return false;
+        }
+        self.regrasps_done += 1;
+        self.regrasp_pending = true;
+        self.off_track_since = None;
+        self.force_high_since = None;
+        match self.phase {
+            Phase::Articulate => {
+                if self.stop_t0.is_none() {
+                    self.stop_t0 = Some(now);
+                }
+            }
+            _ => self.begin_release(now),
+        }
+        true
     }
 
     fn fault_now(&mut self, reflex: Reflex, time_s: f64, detail: String) {
@@ -435,13 +468,22 @@ impl Controller {
                         Phase::Articulate => {
                             self.steps_done += self.segment_steps;
                             self.segment_steps = 0;
-                            if self.release_requested || self.steps_done >= self.cfg.max_steps {
+                            if self.release_requested
+                                || self.regrasp_pending
+                                || self.steps_done >= self.cfg.max_steps
+                            {
                                 self.begin_release(now);
                             } else {
                                 self.phase = Phase::Replan;
                                 self.pending = Pending::Observation;
                                 self.phase_start_s = now;
                             }
+                        }
+                        Phase::Retreat if self.regrasp_pending && !self.release_requested => {
+                            // Backed off from a lost grasp: observe again and grasp anew.
+                            self.phase = Phase::Observe;
+                            self.pending = Pending::Observation;
+                            self.phase_start_s = now;
                         }
                         Phase::Retreat => {
                             self.phase = Phase::Done;
@@ -452,7 +494,12 @@ impl Controller {
             }
             Phase::Grasp => {
                 if now - self.phase_start_s >= self.cfg.gripper_time_s {
-                    if state.gripper_opening_m < self.cfg.grasp_min_opening_m {
+                    if state.gripper_opening_m >= self.cfg.grasp_min_opening_m {
+                        self.held_opening_m = state.gripper_opening_m;
+                        self.phase = Phase::Replan;
+                        self.pending = Pending::Observation;
+                        self.phase_start_s = now;
+                    } else if !self.try_regrasp(now) {
                         let r = Reflex::GraspLost {
                             opening_m: state.gripper_opening_m,
                         };
@@ -462,10 +509,6 @@ impl Controller {
                             TickStatus::Fault(r),
                         );
                     }
-                    self.held_opening_m = state.gripper_opening_m;
-                    self.phase = Phase::Replan;
-                    self.pending = Pending::Observation;
-                    self.phase_start_s = now;
                 }
             }
             Phase::Release => {
@@ -474,6 +517,11 @@ impl Controller {
                 }
             }
             Phase::Observe | Phase::Replan | Phase::Done | Phase::Fault => {}
+        }
+        if self.release_requested && self.phase == Phase::Observe && self.regrasps_done > 0 {
+            // The part reached the goal while the grasp was being recovered: nothing left to do.
+            self.pending = Pending::None;
+            self.phase = Phase::Done;
         }
         if self.release_requested && self.phase == Phase::Replan {
             self.release_requested = false;
@@ -486,8 +534,10 @@ impl Controller {
         // Grasp monitoring while holding.
         // The jaws close further when the part slips out, and open when the gripper lets go.
         if matches!(self.phase, Phase::Articulate | Phase::Replan)
+            && !self.regrasp_pending
             && (state.gripper_opening_m < self.cfg.grasp_min_opening_m
                 || (state.gripper_opening_m - self.held_opening_m).abs() > self.cfg.grasp_slip_m)
+            && !self.try_regrasp(now)
         {
             let r = Reflex::GraspLost {
                 opening_m: state.gripper_opening_m,
@@ -935,13 +985,21 @@ impl Controller {
         // pre-grasp).
         let mut q_pre = q_pre;
         let _ = solve_sample(&mut self.ik, &pre_pose, &mut q_pre);
+        // After a lost grasp the arm holds its reference compliantly: start from the reference,
+        // at rest, so the first position command continues the last one.
+        let (q0, qd0) = if self.regrasp_pending {
+            (self.ref_q, [0.0; DOF])
+        } else {
+            (state.position_rad, state.velocity_rad_s)
+        };
+        self.regrasp_pending = false;
         self.track.clear();
         self.restart_track();
         let res = append_joint_motion(
             &mut self.track,
             &self.ik,
-            &state.position_rad,
-            &state.velocity_rad_s,
+            &q0,
+            &qd0,
             &[0.0; DOF],
             &q_pre,
             &self.robot.limits,

@@ -1,0 +1,194 @@
+//! A lost grasp is recovered (`max_regrasps`): the controller stops, opens, backs off, observes
+//! again and grasps anew, with every command still passing validation; without attempts left it
+//! faults with `grasp_lost`.
+
+mod common;
+
+use flowbot_controller::articulation::ArticulationType;
+use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
+use flowbot_controller::runtime::{ControllerConfig, Phase, Reflex, TickStatus};
+
+/// A panel 0.75 m ahead with a horizontal handle, pulled towards the robot (−x).
+struct TowardsTheRobot;
+
+impl Perception for TowardsTheRobot {
+    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
+        Ok(Prediction {
+            flow: vec![[-1.0, 0.0, 0.0]; input.points.len()],
+            projection: vec![[0.0; 3]; input.points.len()],
+            kind: Some(ArticulationType::Prismatic),
+        })
+    }
+    fn name(&self) -> &str {
+        "towards_the_robot"
+    }
+}
+
+/// Where the bar slips out of the jaws.
+#[derive(Clone, Copy, PartialEq)]
+enum Slip {
+    /// 0.2 s into every articulation segment, as long as slips are left.
+    WhileArticulating,
+    /// The jaws close on nothing at the first grasp.
+    AtTheGrasp,
+}
+
+struct Outcome {
+    status: TickStatus,
+    regrasps: usize,
+    phases: Vec<Phase>,
+    grasp_plans: usize,
+    steps_done: usize,
+}
+
+/// Run with `max_regrasps` until the controller finishes or faults; the bar slips out `slips`
+/// times (perfect tracking otherwise).
+fn run(max_regrasps: usize, slip: Slip, slips: usize) -> Outcome {
+    let (mut ctrl, mut state) = common::started(ControllerConfig {
+        max_regrasps,
+        ..Default::default()
+    });
+    let (pts, mask) = common::panel_with_handle();
+    let mut perception = TowardsTheRobot;
+    let mut phases: Vec<Phase> = Vec::new();
+    let (mut slips_left, mut slipping, mut articulating_since) = (slips, false, None);
+    let mut status = TickStatus::Running;
+    for _ in 0..300_000 {
+        let (cmd, s) = ctrl.tick(&state);
+        status = s;
+        let phase = ctrl.phase();
+        if phases.last() != Some(&phase) {
+            phases.push(phase);
+        }
+        match status {
+            TickStatus::Fault(_) | TickStatus::Done => break,
+            TickStatus::NeedsService => {
+                let input = PerceptionInput {
+                    points: &pts,
+                    mask: &mask,
+                    camera_position: common::CAMERA_M,
+                };
+                let _ = ctrl.service(&state, &mut perception, Some(input));
+            }
+            TickStatus::Running => {}
+        }
+        // The fault injection: the bar leaves the jaws, which then close on nothing.
+        match (slip, phase) {
+            (Slip::WhileArticulating, Phase::Articulate) if slips_left > 0 => {
+                let t0 = *articulating_since.get_or_insert(state.time_s);
+                if state.time_s - t0 > 0.2 && !slipping {
+                    slipping = true;
+                    slips_left -= 1;
+                }
+            }
+            (Slip::AtTheGrasp, Phase::Grasp) if slips_left > 0 && !slipping => {
+                slipping = true;
+                slips_left -= 1;
+            }
+            // A new approach puts the bar between the jaws again.
+            (_, Phase::Approach) => {
+                slipping = false;
+                articulating_since = None;
+            }
+            _ => {}
+        }
+        common::track_perfectly(&mut state, &cmd);
+        if slipping {
+            state.gripper_opening_m = cmd.gripper_opening_m;
+        }
+    }
+    Outcome {
+        status,
+        regrasps: ctrl.regrasps_done(),
+        phases,
+        grasp_plans: ctrl.replans.iter().filter(|r| r.grasp.is_some()).count(),
+        steps_done: ctrl.steps_done(),
+    }
+}
+
+#[test]
+fn when_the_part_slips_out_and_a_regrasp_is_allowed_expect_a_new_grasp_and_the_task_finished() {
+    let o = run(1, Slip::WhileArticulating, 1);
+    assert_eq!(o.status, TickStatus::Done, "phases {:?}", o.phases);
+    assert_eq!(o.regrasps, 1);
+    assert_eq!(o.grasp_plans, 2, "one grasp plan per grasp");
+    // Stop, release, back off, observe, approach, grasp, and on with the articulation.
+    let after_first_articulation: Vec<Phase> = o
+        .phases
+        .iter()
+        .copied()
+        .skip_while(|p| *p != Phase::Articulate)
+        .collect();
+    assert_eq!(
+        &after_first_articulation[..8],
+        &[
+            Phase::Articulate,
+            Phase::Release,
+            Phase::Retreat,
+            Phase::Observe,
+            Phase::Approach,
+            Phase::Grasp,
+            Phase::Replan,
+            Phase::Articulate
+        ],
+        "phases {:?}",
+        o.phases
+    );
+    assert!(
+        o.steps_done > 7,
+        "the articulation went on: {} steps",
+        o.steps_done
+    );
+}
+
+#[test]
+fn when_the_part_slips_out_and_no_regrasp_is_allowed_expect_a_grasp_lost_fault() {
+    let o = run(0, Slip::WhileArticulating, 1);
+    assert!(
+        matches!(o.status, TickStatus::Fault(Reflex::GraspLost { .. })),
+        "status {:?}",
+        o.status
+    );
+    assert_eq!(o.regrasps, 0);
+}
+
+#[test]
+fn when_the_part_slips_out_more_often_than_allowed_expect_a_fault_after_the_last_regrasp() {
+    let o = run(1, Slip::WhileArticulating, 2);
+    assert!(
+        matches!(o.status, TickStatus::Fault(Reflex::GraspLost { .. })),
+        "status {:?}, phases {:?}",
+        o.status,
+        o.phases
+    );
+    assert_eq!(o.regrasps, 1);
+    assert_eq!(o.grasp_plans, 2);
+}
+
+#[test]
+fn when_the_jaws_close_on_nothing_and_a_regrasp_is_allowed_expect_a_second_approach() {
+    let o = run(2, Slip::AtTheGrasp, 1);
+    assert_eq!(o.status, TickStatus::Done, "phases {:?}", o.phases);
+    assert_eq!(o.regrasps, 1);
+    assert_eq!(
+        &o.phases[..8],
+        &[
+            Phase::Observe,
+            Phase::Approach,
+            Phase::Grasp,
+            Phase::Release,
+            Phase::Retreat,
+            Phase::Observe,
+            Phase::Approach,
+            Phase::Grasp
+        ],
+        "phases {:?}",
+        o.phases
+    );
+    let o = run(0, Slip::AtTheGrasp, 1);
+    assert!(
+        matches!(o.status, TickStatus::Fault(Reflex::GraspLost { .. })),
+        "status {:?}",
+        o.status
+    );
+}
