@@ -56,3 +56,20 @@ fn when_the_strong_flow_fraction_is_not_a_fraction_expect_an_error_naming_it() {
     cfg.contact.strong_flow_fraction = 1.0;
     cfg.validate().unwrap();
 }
+
+#[test]
+fn when_more_regrasps_than_the_cap_are_asked_for_expect_an_error_naming_the_field() {
+    let cfg = ControllerConfig {
+        max_regrasps: flowbot_controller::runtime::config::MAX_REGRASPS + 1,
+        ..Default::default()
+    };
+    let msg = refused(cfg);
+    assert!(msg.contains("max_regrasps"), "{msg}");
+    for ok in [0, flowbot_controller::runtime::config::MAX_REGRASPS] {
+        let cfg = ControllerConfig {
+            max_regrasps: ok,
+            ..Default::default()
+        };
+        cfg.validate().unwrap();
+    }
+}

@@ -6,12 +6,20 @@ use flowbot_twin::episode::{EpisodeConfig, EpisodeResult, run_episode};
 use flowbot_twin::{FaultInjection, SceneConfig};
 
 fn drawer_with(ep: EpisodeConfig, scene_edit: impl FnOnce(&mut SceneConfig)) -> EpisodeResult {
+    drawer_with_controller(ep, scene_edit, &ControllerConfig::default())
+}
+
+fn drawer_with_controller(
+    ep: EpisodeConfig,
+    scene_edit: impl FnOnce(&mut SceneConfig),
+    cfg: &ControllerConfig,
+) -> EpisodeResult {
     let mut scene = SceneConfig::default();
     scene.task.part = "drawer".into();
     scene_edit(&mut scene);
     run_episode(
         &scene,
-        &ControllerConfig::default(),
+        cfg,
         &EpisodeConfig {
             keep_trace: false,
             ..ep
@@ -98,7 +106,7 @@ fn when_the_part_is_hidden_after_the_first_estimate_expect_the_last_estimate_reu
 }
 
 #[test]
-fn when_the_grasp_slips_while_articulating_expect_grasp_lost() {
+fn when_the_grasp_slips_while_articulating_and_no_regrasp_is_allowed_expect_grasp_lost() {
     // The drawer's articulation starts at about 4.5 s.
     let ep = EpisodeConfig {
         faults: FaultInjection {
@@ -107,9 +115,37 @@ fn when_the_grasp_slips_while_articulating_expect_grasp_lost() {
         },
         ..Default::default()
     };
-    let r = drawer_with(ep, |_| {});
+    let cfg = ControllerConfig {
+        max_regrasps: 0,
+        ..Default::default()
+    };
+    let r = drawer_with_controller(ep, |_| {}, &cfg);
     expect_reflex(&r, "grasp_lost");
     assert!(r.fault.as_ref().unwrap().time_s >= 6.0);
+    assert_eq!(r.metrics.regrasps, 0);
+}
+
+#[test]
+fn when_the_grasp_slips_once_while_articulating_expect_a_regrasp_and_the_drawer_opened() {
+    let ep = EpisodeConfig {
+        faults: FaultInjection {
+            gripper_slip_after_s: Some(6.0),
+            gripper_slip_for_s: Some(0.3),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let r = drawer_with(ep, |_| {});
+    assert!(r.fault.is_none(), "fault {:?}", r.fault.map(|f| f.detail));
+    assert_eq!(r.metrics.regrasps, 1);
+    assert_eq!(r.metrics.limit_violations, 0);
+    assert!(
+        r.metrics.success,
+        "normalized distance {}",
+        r.metrics.normalized_distance
+    );
+    // One grasp plan per grasp.
+    assert_eq!(r.replans.iter().filter(|p| p.grasp.is_some()).count(), 2);
 }
 
 #[test]

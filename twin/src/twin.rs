@@ -108,6 +108,8 @@ pub struct FaultInjection {
     pub drop_observations_after_s: Option<f64>,
     /// From this simulated time on, the gripper opens regardless of its command (grasp slip) [s].
     pub gripper_slip_after_s: Option<f64>,
+    /// How long the forced opening lasts [s] (none: to the end of the episode).
+    pub gripper_slip_for_s: Option<f64>,
     /// From this simulated time on, the target part's joint is locked (huge friction) [s].
     pub lock_part_after_s: Option<f64>,
     /// From this simulated time on, observations carry no point of the target part (as if
@@ -704,7 +706,11 @@ impl Twin {
             .gripper_opening_m
             .clamp(0.0, flowbot_robots::sawyer::FINGER_TRAVEL_M);
         let t = self.data.time();
-        if self.faults.gripper_slip_after_s.is_some_and(|t0| t >= t0) {
+        if self
+            .faults
+            .gripper_slip_after_s
+            .is_some_and(|t0| t >= t0 && self.faults.gripper_slip_for_s.is_none_or(|d| t < t0 + d))
+        {
             g = flowbot_robots::sawyer::FINGER_TRAVEL_M;
         }
         if self.faults.lock_part_after_s.is_some_and(|t0| t >= t0) {

@@ -129,7 +129,8 @@ pub struct ControllerConfig {
     pub grasp_slip_m: f64,
     /// How many times a lost grasp (the part slipped out, or the jaws closed on nothing) is
     /// recovered instead of faulting: stop, open, back off, observe again and grasp anew, keeping
-    /// the steps done so far (0: every lost grasp is a `grasp_lost` fault).
+    /// the steps done so far (0: every lost grasp is a `grasp_lost` fault, the paper's protocol of
+    /// one grasp per episode).
     pub max_regrasps: usize,
     /// Tracking error that counts as "not following the plan" [m].
     pub no_progress_error_m: f64,
@@ -193,7 +194,7 @@ impl Default for ControllerConfig {
             gripper_time_s: 0.6,
             grasp_min_opening_m: 0.002,
             grasp_slip_m: 0.003,
-            max_regrasps: 0,
+            max_regrasps: 2,
             no_progress_error_m: 0.08,
             no_progress_time_s: 1.0,
             timeout_s: 90.0,
