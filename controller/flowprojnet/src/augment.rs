@@ -159,7 +159,7 @@ impl Default for AugmentConfig {
     fn default() -> Self {
         AugmentConfig {
             max_yaw_rad: std::f32::consts::PI,
-            // Off by default (the shipped weights use 90° on 40 % of the clouds: the crate README
+            // Off by default (the shipped weights use 180° on 40 % of the clouds: the crate README
             // gives the measured effect of each setting).
             max_view_roll_rad: 0.0,
             view_roll_probability: 1.0,

@@ -51,7 +51,7 @@ pub struct TrainCmd {
     #[arg(long)]
     no_augment: bool,
     /// Largest roll about the camera's line of sight either way [deg] (0: yaw and jitter only;
-    /// the shipped weights: 90 with `--view-roll-probability 0.4`).
+    /// the shipped weights: 180 with `--view-roll-probability 0.4`).
     #[arg(long, default_value_t = 0.0, value_parser = parse_roll_deg)]
     max_view_roll_deg: f32,
     /// Probability that a training cloud is rolled (with `--max-view-roll-deg`).
