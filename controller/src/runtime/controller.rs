@@ -729,35 +729,50 @@ impl Controller {
                 self.pending = Pending::None;
                 // From the reference (not the measurement): the compliant reference stays continuous.
                 let x = self.ref_pose;
-                let back = x.rotation * Vector3::z() * -self.cfg.retreat_distance_m;
-                let to = Isometry3::from_parts(
-                    Translation3::from(x.translation.vector + back),
-                    x.rotation,
-                );
-                self.track.clear();
-                self.restart_track();
-                let path = line_path(&x, &to, 10);
+                // Backing off from a lost grasp, shorter back-offs are tried before none at all:
+                // the new observation and grasp plan follow either way.
+                let full = self.cfg.retreat_distance_m;
+                let tries: &[f64] = if self.regrasp_pending {
+                    &[1.0, 0.5, 0.25]
+                } else {
+                    &[1.0]
+                };
                 let q_ref = self.ref_q;
-                match append_cartesian_path(
-                    &mut self.track,
-                    &mut self.ik,
-                    &path,
-                    &q_ref,
-                    &self.cfg.path,
-                    &self.robot.limits,
-                    self.cfg.path_limit_fraction,
-                ) {
-                    Ok(()) => {
+                for fraction in tries {
+                    let back = x.rotation * Vector3::z() * -(full * fraction);
+                    let to = Isometry3::from_parts(
+                        Translation3::from(x.translation.vector + back),
+                        x.rotation,
+                    );
+                    self.track.clear();
+                    self.restart_track();
+                    let path = line_path(&x, &to, 10);
+                    if append_cartesian_path(
+                        &mut self.track,
+                        &mut self.ik,
+                        &path,
+                        &q_ref,
+                        &self.cfg.path,
+                        &self.robot.limits,
+                        self.cfg.path_limit_fraction,
+                    )
+                    .is_ok()
+                    {
                         self.phase = Phase::Retreat;
-                        Ok(())
-                    }
-                    Err(e) => {
-                        // Retreat is best effort: stay where the part was released.
-                        let _ = e;
-                        self.phase = Phase::Done;
-                        Ok(())
+                        return Ok(());
                     }
                 }
+                self.track.clear();
+                if self.regrasp_pending && !self.release_requested {
+                    // No back-off tracks: observe from here.
+                    self.phase = Phase::Observe;
+                    self.pending = Pending::Observation;
+                    self.phase_start_s = now;
+                } else {
+                    // Retreat is best effort: stay where the part was released.
+                    self.phase = Phase::Done;
+                }
+                Ok(())
             }
             Pending::Observation => {
                 self.pending = Pending::None;
