@@ -44,10 +44,19 @@ struct Outcome {
 /// Run with `max_regrasps` until the controller finishes or faults; the bar slips out `slips`
 /// times (perfect tracking otherwise).
 fn run(max_regrasps: usize, slip: Slip, slips: usize) -> Outcome {
-    let (mut ctrl, mut state) = common::started(ControllerConfig {
-        max_regrasps,
-        ..Default::default()
-    });
+    run_with(
+        ControllerConfig {
+            max_regrasps,
+            ..Default::default()
+        },
+        slip,
+        slips,
+    )
+}
+
+/// As [`run`], with the whole configuration given.
+fn run_with(cfg: ControllerConfig, slip: Slip, slips: usize) -> Outcome {
+    let (mut ctrl, mut state) = common::started(cfg);
     let (pts, mask) = common::panel_with_handle();
     let mut perception = TowardsTheRobot;
     let mut phases: Vec<Phase> = Vec::new();
@@ -190,5 +199,34 @@ fn when_the_jaws_close_on_nothing_and_a_regrasp_is_allowed_expect_a_second_appro
         matches!(o.status, TickStatus::Fault(Reflex::GraspLost { .. })),
         "status {:?}",
         o.status
+    );
+}
+
+#[test]
+fn when_no_back_off_tracks_after_a_lost_grasp_expect_a_new_observation_from_where_the_arm_is() {
+    // A 5 m back-off (and its halves, 2.5 and 1.25 m) runs through the robot: none tracks.
+    let o = run_with(
+        ControllerConfig {
+            max_regrasps: 1,
+            retreat_distance_m: 5.0,
+            ..Default::default()
+        },
+        Slip::WhileArticulating,
+        1,
+    );
+    assert_eq!(o.regrasps, 1);
+    assert_eq!(o.grasp_plans, 2, "phases {:?}", o.phases);
+    let after_release: Vec<Phase> = o
+        .phases
+        .iter()
+        .copied()
+        .skip_while(|p| *p != Phase::Release)
+        .take(3)
+        .collect();
+    assert_eq!(
+        after_release,
+        [Phase::Release, Phase::Observe, Phase::Approach],
+        "phases {:?}",
+        o.phases
     );
 }
