@@ -4,25 +4,8 @@
 
 mod common;
 
-use flowbot_controller::articulation::ArticulationType;
-use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
+use flowbot_controller::perception::PerceptionInput;
 use flowbot_controller::runtime::{ControllerConfig, TickStatus};
-
-/// A panel 0.75 m ahead with a horizontal handle, whose flow points away from the robot (+x).
-struct AwayFromTheRobot;
-
-impl Perception for AwayFromTheRobot {
-    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
-        Ok(Prediction {
-            flow: vec![[1.0, 0.0, 0.0]; input.points.len()],
-            projection: vec![[0.0; 3]; input.points.len()],
-            kind: Some(ArticulationType::Prismatic),
-        })
-    }
-    fn name(&self) -> &str {
-        "away_from_the_robot"
-    }
-}
 
 /// Run until the controller finishes (perfect tracking); returns the furthest reference x [m]
 /// while holding the part and the number of articulation segments planned.
@@ -32,7 +15,7 @@ fn run(creeps: usize) -> (f64, usize) {
         ..Default::default()
     });
     let (pts, mask) = common::panel_with_handle();
-    let mut perception = AwayFromTheRobot;
+    let mut perception = common::UniformSlide([1.0, 0.0, 0.0]);
     let mut furthest_x = f64::NEG_INFINITY;
     for _ in 0..200_000 {
         let (cmd, status) = ctrl.tick(&state);

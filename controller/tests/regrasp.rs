@@ -4,25 +4,8 @@
 
 mod common;
 
-use flowbot_controller::articulation::ArticulationType;
-use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
+use flowbot_controller::perception::PerceptionInput;
 use flowbot_controller::runtime::{ControllerConfig, Phase, Reflex, TickStatus};
-
-/// A panel 0.75 m ahead with a horizontal handle, pulled towards the robot (−x).
-struct TowardsTheRobot;
-
-impl Perception for TowardsTheRobot {
-    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
-        Ok(Prediction {
-            flow: vec![[-1.0, 0.0, 0.0]; input.points.len()],
-            projection: vec![[0.0; 3]; input.points.len()],
-            kind: Some(ArticulationType::Prismatic),
-        })
-    }
-    fn name(&self) -> &str {
-        "towards_the_robot"
-    }
-}
 
 /// Where the bar slips out of the jaws.
 #[derive(Clone, Copy, PartialEq)]
@@ -58,7 +41,7 @@ fn run(max_regrasps: usize, slip: Slip, slips: usize) -> Outcome {
 fn run_with(cfg: ControllerConfig, slip: Slip, slips: usize) -> Outcome {
     let (mut ctrl, mut state) = common::started(cfg);
     let (pts, mask) = common::panel_with_handle();
-    let mut perception = TowardsTheRobot;
+    let mut perception = common::UniformSlide([-1.0, 0.0, 0.0]);
     let mut phases: Vec<Phase> = Vec::new();
     let (mut slips_left, mut slipping, mut articulating_since) = (slips, false, None);
     let mut status = TickStatus::Running;

@@ -6,8 +6,7 @@ mod common;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use flowbot_controller::articulation::ArticulationType;
-use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
+use flowbot_controller::perception::PerceptionInput;
 use flowbot_controller::runtime::{ControllerConfig, Phase, TickStatus};
 
 struct Counting;
@@ -31,27 +30,11 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// A drawer front 0.75 m ahead with a horizontal handle, flow along −x (prismatic).
-struct FakeDrawer;
-
-impl Perception for FakeDrawer {
-    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
-        Ok(Prediction {
-            flow: vec![[-1.0, 0.0, 0.0]; input.points.len()],
-            projection: vec![[0.0; 3]; input.points.len()],
-            kind: Some(ArticulationType::Prismatic),
-        })
-    }
-    fn name(&self) -> &str {
-        "fake_drawer"
-    }
-}
-
 #[test]
 fn when_the_controller_ticks_through_a_whole_episode_expect_zero_allocations_per_tick() {
     let (mut ctrl, mut state) = common::started(ControllerConfig::default());
     let (pts, mask) = common::panel_with_handle();
-    let mut fake = FakeDrawer;
+    let mut fake = common::UniformSlide([-1.0, 0.0, 0.0]);
     let (mut ticks, mut counted, mut allocs) = (0usize, 0usize, 0usize);
     let mut phases = std::collections::BTreeSet::new();
     while ticks < 40_000 {

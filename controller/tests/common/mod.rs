@@ -3,6 +3,8 @@
 // Each test file compiles this module on its own and uses only some of it.
 #![allow(dead_code)]
 
+use flowbot_controller::articulation::ArticulationType;
+use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
 use flowbot_controller::runtime::{Controller, ControllerConfig};
 use flowbot_controller::{JointCommand, JointState, RobotDescription};
 
@@ -58,4 +60,20 @@ pub fn panel_with_handle() -> (Vec<[f64; 3]>, Vec<bool>) {
     }
     let mask = vec![true; pts.len()];
     (pts, mask)
+}
+
+/// A prismatic part every point of which moves along the unit vector `.0` (no projection).
+pub struct UniformSlide(pub [f64; 3]);
+
+impl Perception for UniformSlide {
+    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
+        Ok(Prediction {
+            flow: vec![self.0; input.points.len()],
+            projection: vec![[0.0; 3]; input.points.len()],
+            kind: Some(ArticulationType::Prismatic),
+        })
+    }
+    fn name(&self) -> &str {
+        "uniform_slide"
+    }
 }
