@@ -518,7 +518,7 @@ impl Controller {
             }
             Phase::Observe | Phase::Replan | Phase::Done | Phase::Fault => {}
         }
-        if self.release_requested && self.phase == Phase::Observe && self.regrasps_done > 0 {
+        if self.release_requested && self.phase == Phase::Observe && self.regrasp_pending {
             // The part reached the goal while the grasp was being recovered: nothing left to do.
             self.pending = Pending::None;
             self.phase = Phase::Done;
