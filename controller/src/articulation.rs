@@ -62,6 +62,16 @@ pub struct InferenceConfig {
     pub inlier_angle_rad: f64,
     /// Distance within which a per-point origin counts as an inlier [m].
     pub inlier_distance_m: f64,
+    /// Weight in [0, 1] of the flow's twist axis ([`crate::flow_twist`]) in the revolute axis
+    /// direction: the axis is normalise((1 − w) ω̂_proj + w ω̂_twist), the projection-based ω̂_proj
+    /// of the mode above. 0 is the paper's estimate; the origin always comes from the projection.
+    pub twist_axis_weight: f64,
+    /// A part the classifier calls prismatic is treated as revolute when rotation explains more
+    /// than this share of its predicted flow ([`FlowTwist::rotational_fraction`], 0 … 1; 1 turns
+    /// the check off). See [`check_type`].
+    ///
+    /// [`FlowTwist::rotational_fraction`]: crate::flow_twist::FlowTwist::rotational_fraction
+    pub prismatic_max_rotational_fraction: f64,
 }
 
 impl Default for InferenceConfig {
@@ -73,7 +83,69 @@ impl Default for InferenceConfig {
             min_flow_norm: 1e-6,
             inlier_angle_rad: 10f64.to_radians(),
             inlier_distance_m: 0.03,
+            twist_axis_weight: 0.0,
+            prismatic_max_rotational_fraction: 1.0,
         }
+    }
+}
+
+impl InferenceConfig {
+    /// Check the fields that have a range; the error names the field as the controller's TOML
+    /// file does (`inference.<field>`), its value and the rule.
+    pub fn validate(&self) -> Result<(), (&'static str, f64, &'static str)> {
+        for (field, v) in [
+            ("inference.twist_axis_weight", self.twist_axis_weight),
+            (
+                "inference.prismatic_max_rotational_fraction",
+                self.prismatic_max_rotational_fraction,
+            ),
+        ] {
+            if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+                return Err((field, v, "must be a fraction within 0 … 1"));
+            }
+        }
+        for (field, v) in [
+            ("inference.min_flow_norm", self.min_flow_norm),
+            ("inference.inlier_angle_rad", self.inlier_angle_rad),
+            ("inference.inlier_distance_m", self.inlier_distance_m),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err((field, v, "must be a finite number ≥ 0"));
+            }
+        }
+        if let Aggregation::Trimmed { trim_fraction } = self.aggregation
+            && !(trim_fraction.is_finite() && (0.0..=0.9).contains(&trim_fraction))
+        {
+            return Err((
+                "inference.aggregation.trim_fraction",
+                trim_fraction,
+                "must be within 0 … 0.9",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The joint type to plan with: `kind` (the classifier's), except that a part called prismatic
+/// whose masked flow is explained by a rotation to more than
+/// [`InferenceConfig::prismatic_max_rotational_fraction`] of its energy is revolute. A translating
+/// part's flow is uniform, so its rotational share is near 0 (0.001 median on the validation
+/// clouds); a turning part's is clearly larger. Without a usable fit `kind` is kept.
+pub fn check_type(
+    points: &[[f64; 3]],
+    flow: &[[f64; 3]],
+    mask: &[bool],
+    kind: ArticulationType,
+    cfg: &InferenceConfig,
+) -> ArticulationType {
+    if kind != ArticulationType::Prismatic || cfg.prismatic_max_rotational_fraction >= 1.0 {
+        return kind;
+    }
+    match crate::flow_twist::fit_flow_twist(points, flow, mask) {
+        Some(t) if t.rotational_fraction > cfg.prismatic_max_rotational_fraction => {
+            ArticulationType::Revolute
+        }
+        _ => kind,
     }
 }
 
@@ -338,7 +410,28 @@ fn infer_revolute(
             *d = -*d;
         }
     }
-    let (mut axis, dir_inliers) = aggregate_dirs(&dirs, cfg)?;
+    let (mut axis, mut dir_inliers) = aggregate_dirs(&dirs, cfg)?;
+    if cfg.twist_axis_weight > 0.0 {
+        let mut used_mask = vec![false; points.len()];
+        for &i in &used {
+            used_mask[i] = true;
+        }
+        if let Some((t_axis, _)) =
+            crate::flow_twist::fit_flow_twist(points, flow, &used_mask).and_then(|t| t.axis_line())
+        {
+            let t_axis = if t_axis.dot(&axis) < 0.0 {
+                -t_axis
+            } else {
+                t_axis
+            };
+            let w = cfg.twist_axis_weight.clamp(0.0, 1.0);
+            if let Some(fused) = (axis * (1.0 - w) + t_axis * w).try_normalize(1e-9) {
+                axis = fused;
+                let cos = cfg.inlier_angle_rad.cos();
+                dir_inliers = dirs.iter().map(|d| d.dot(&axis) >= cos).collect();
+            }
+        }
+    }
     let med_foot = median3(&feet);
     let origin = match cfg.aggregation {
         Aggregation::Mean => mean3(feet.iter().copied()).0,

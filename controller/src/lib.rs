@@ -6,6 +6,7 @@
 
 pub mod articulation;
 pub mod error;
+pub mod flow_twist;
 pub mod ik;
 pub mod kinematics;
 pub mod mjcf;

@@ -73,3 +73,38 @@ fn when_more_regrasps_than_the_cap_are_asked_for_expect_an_error_naming_the_fiel
         cfg.validate().unwrap();
     }
 }
+
+#[test]
+fn when_an_inference_fraction_or_tolerance_is_out_of_range_expect_an_error_naming_it() {
+    use flowbot_controller::articulation::{Aggregation, InferenceConfig};
+    let with = |f: &dyn Fn(&mut InferenceConfig)| {
+        let mut cfg = ControllerConfig::default();
+        f(&mut cfg.inference);
+        cfg
+    };
+    for bad in [-0.1, 1.01, f64::NAN] {
+        let msg = refused(with(&|i| i.twist_axis_weight = bad));
+        assert!(msg.contains("inference.twist_axis_weight"), "{msg}");
+        let msg = refused(with(&|i| i.prismatic_max_rotational_fraction = bad));
+        assert!(
+            msg.contains("inference.prismatic_max_rotational_fraction"),
+            "{msg}"
+        );
+    }
+    let msg = refused(with(&|i| i.inlier_distance_m = -0.01));
+    assert!(msg.contains("inference.inlier_distance_m"), "{msg}");
+    let msg = refused(with(&|i| {
+        i.aggregation = Aggregation::Trimmed {
+            trim_fraction: 0.95,
+        }
+    }));
+    assert!(msg.contains("inference.aggregation.trim_fraction"), "{msg}");
+    for good in [0.0, 0.5, 1.0] {
+        with(&|i| {
+            i.twist_axis_weight = good;
+            i.prismatic_max_rotational_fraction = good;
+        })
+        .validate()
+        .unwrap();
+    }
+}

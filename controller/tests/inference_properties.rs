@@ -3,7 +3,8 @@
 //! Cases per property: `FLOWBOT_PROPERTY_CASES` (default 10,000; set 1000000 for the long run).
 
 use flowbot_controller::articulation::{
-    Aggregation, ArticulationType, InferenceConfig, InferenceError, InferenceMode, infer,
+    Aggregation, ArticulationType, InferenceConfig, InferenceError, InferenceMode, check_type,
+    infer,
 };
 use flowbot_controller::planning::{prismatic_trajectory, revolute_trajectory, rodrigues};
 use nalgebra::{Rotation3, Vector3};
@@ -103,6 +104,7 @@ fn when_labels_are_exact_expect_revolute_axis_and_origin_recovered_in_every_mode
         let cfg = InferenceConfig {
             mode: modes[case % 2],
             aggregation: aggs[case % 3],
+            twist_axis_weight: [0.0, 0.5, 1.0][case % 5 % 3],
             ..Default::default()
         };
         let est = infer(
@@ -357,6 +359,108 @@ fn when_trajectories_are_planned_expect_the_grasp_stays_fixed_in_the_part_frame(
         for (i, w) in pr.iter().enumerate() {
             assert!((w.position - (p0 + axis * (l * i as f64 / k as f64))).norm() < 1e-12);
             assert_eq!(w.rotation, q0);
+        }
+    }
+}
+
+#[test]
+fn when_the_projection_tilts_the_axis_expect_the_twist_weight_to_pull_it_back_to_the_flow() {
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let mut shown = 0usize;
+    for case in 0..cases() / 10 {
+        let part = revolute_part(&mut rng, 200);
+        // Projections of a hinge tilted by 20° within the panel's plane (about its normal): the
+        // flow still shows the true axis.
+        let n_part = part.mask.iter().filter(|m| **m).count();
+        let centroid: Vector3<f64> = part.points[..n_part]
+            .iter()
+            .map(|p| Vector3::from(*p))
+            .sum::<Vector3<f64>>()
+            / n_part as f64;
+        let lever = (centroid - part.origin) - part.axis * part.axis.dot(&(centroid - part.origin));
+        let tilt = Rotation3::from_axis_angle(
+            &nalgebra::Unit::new_normalize(part.axis.cross(&lever)),
+            20f64.to_radians(),
+        );
+        let tilted = tilt * part.axis;
+        let proj: Vec<[f64; 3]> = part
+            .points
+            .iter()
+            .zip(&part.mask)
+            .map(|(p, m)| {
+                if !m {
+                    return [0.0; 3];
+                }
+                let d = Vector3::from(*p) - part.origin;
+                let r = -(d - tilted * tilted.dot(&d));
+                [r.x, r.y, r.z]
+            })
+            .collect();
+        let angle = |w: f64| {
+            let cfg = InferenceConfig {
+                twist_axis_weight: w,
+                ..Default::default()
+            };
+            let est = infer(
+                &part.points,
+                &part.flow,
+                &proj,
+                &part.mask,
+                ArticulationType::Revolute,
+                &cfg,
+            )
+            .unwrap();
+            est.axis.dot(&part.axis).abs().min(1.0).acos().to_degrees()
+        };
+        let (a0, a5, a1) = (angle(0.0), angle(0.5), angle(1.0));
+        assert!(a1 < 1e-4, "case {case}: twist only is {a1}° off");
+        assert!(a5 <= a0 + 1e-9, "case {case}: {a0} ≥ {a5} expected");
+        if a0 > 1.0 {
+            shown += 1;
+            assert!(
+                a5 < a0 && a5 > a1,
+                "case {case}: {a0} > {a5} > {a1} expected"
+            );
+        }
+    }
+    // The Gram-Schmidt step undoes part of the tilt; most cases must still show it.
+    assert!(
+        shown * 2 > cases() / 10,
+        "the tilt showed in {shown} cases only"
+    );
+}
+
+#[test]
+fn when_a_prismatic_call_meets_a_turning_flow_expect_revolute_and_otherwise_no_change() {
+    let mut rng = ChaCha8Rng::seed_from_u64(22);
+    let cfg = InferenceConfig {
+        prismatic_max_rotational_fraction: 0.03,
+        ..Default::default()
+    };
+    let off = InferenceConfig::default();
+    for case in 0..cases() / 10 {
+        let part = revolute_part(&mut rng, 100);
+        let (p, f, m) = (&part.points, &part.flow, &part.mask);
+        // A door hinged at its edge: its flow turns, whatever the classifier said.
+        assert_eq!(
+            check_type(p, f, m, ArticulationType::Prismatic, &cfg),
+            ArticulationType::Revolute,
+            "case {case}"
+        );
+        assert_eq!(
+            check_type(p, f, m, ArticulationType::Revolute, &cfg),
+            ArticulationType::Revolute
+        );
+        // The check off (the default): the classifier's word stands.
+        assert_eq!(
+            check_type(p, f, m, ArticulationType::Prismatic, &off),
+            ArticulationType::Prismatic
+        );
+        // A uniform flow (a drawer) stays prismatic, and a revolute call is never changed.
+        let d = unit(&mut rng);
+        let uniform = vec![[d.x, d.y, d.z]; p.len()];
+        for kind in [ArticulationType::Prismatic, ArticulationType::Revolute] {
+            assert_eq!(check_type(p, &uniform, m, kind, &cfg), kind, "case {case}");
         }
     }
 }

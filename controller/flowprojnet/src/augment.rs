@@ -23,7 +23,7 @@ use rand::Rng;
 use crate::cloud::LabelledCloud;
 
 /// Rotation matrix of `angle_rad` about the unit vector `axis` (Rodrigues).
-fn rotation(axis: [f32; 3], angle_rad: f32) -> [[f32; 3]; 3] {
+pub(crate) fn rotation(axis: [f32; 3], angle_rad: f32) -> [[f32; 3]; 3] {
     let (s, c) = angle_rad.sin_cos();
     let t = 1.0 - c;
     let [x, y, z] = axis;
@@ -34,7 +34,7 @@ fn rotation(axis: [f32; 3], angle_rad: f32) -> [[f32; 3]; 3] {
     ]
 }
 
-fn apply(r: &[[f32; 3]; 3], v: &[f32; 3]) -> [f32; 3] {
+pub(crate) fn apply(r: &[[f32; 3]; 3], v: &[f32; 3]) -> [f32; 3] {
     [
         r[0][0] * v[0] + r[0][1] * v[1] + r[0][2] * v[2],
         r[1][0] * v[0] + r[1][1] * v[1] + r[1][2] * v[2],

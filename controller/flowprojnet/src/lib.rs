@@ -16,6 +16,7 @@ pub mod perception;
 pub mod synthetic;
 #[cfg(feature = "train")]
 pub mod trainer;
+pub mod view_ensemble;
 pub mod weights;
 
 /// The tensor library, re-exported so that users build against the same version.

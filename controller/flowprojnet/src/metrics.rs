@@ -1,7 +1,9 @@
 //! Evaluation metrics per sample and their summary: flow cosine similarity and RMSE, projection
-//! error, axis direction and origin errors after articulation inference, classifier accuracy.
+//! error, axis direction and origin errors after articulation inference, classifier accuracy, and
+//! the type after the flow's rotation check ([`check_type`]).
 
-use flowbot_controller::articulation::{ArticulationType, InferenceConfig, infer};
+use flowbot_controller::articulation::{ArticulationType, InferenceConfig, check_type, infer};
+use flowbot_controller::flow_twist::fit_flow_twist;
 use serde::{Deserialize, Serialize};
 
 use crate::cloud::{LabelledCloud, PRISMATIC};
@@ -20,8 +22,12 @@ pub struct SampleMetrics {
     pub axis_error_deg: Option<f64>,
     /// Distance from the inferred origin to the true axis line [m] (revolute only).
     pub origin_error_m: Option<f64>,
-    /// The predicted type is the true one.
+    /// The classifier's type is the true one.
     pub class_correct: bool,
+    /// The type after [`check_type`] (the one articulation inference used) is the true one.
+    pub type_correct: bool,
+    /// Share of the predicted flow a rigid rotation explains (NaN without a twist fit).
+    pub rotational_fraction: f64,
     /// True type is revolute.
     pub revolute: bool,
 }
@@ -43,7 +49,7 @@ fn sub(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
 }
 
 /// Metrics of `pred` against `truth` (both of the network's size). The axis is inferred with the
-/// true mask and the predicted type.
+/// true mask and the predicted type after [`check_type`], as the controller does.
 pub fn sample_metrics(
     truth: &LabelledCloud,
     pred: &CloudPrediction,
@@ -69,11 +75,6 @@ pub fn sample_metrics(
     }
     let m = idx.len().max(1) as f64;
     let revolute = truth.joint_type != PRISMATIC;
-    let kind = if pred.is_prismatic() {
-        ArticulationType::Prismatic
-    } else {
-        ArticulationType::Revolute
-    };
     let points: Vec<[f64; 3]> = truth.input.points.iter().map(to64).collect();
     let flow: Vec<[f64; 3]> = pred.flow.iter().map(to64).collect();
     let proj: Vec<[f64; 3]> = pred.projection.iter().map(to64).collect();
@@ -81,6 +82,14 @@ pub fn sample_metrics(
     let mask: Vec<bool> = (0..points.len())
         .map(|i| i < valid && truth.input.mask[i])
         .collect();
+    let classified = if pred.is_prismatic() {
+        ArticulationType::Prismatic
+    } else {
+        ArticulationType::Revolute
+    };
+    let kind = check_type(&points, &flow, &mask, classified, inference);
+    let rotational_fraction =
+        fit_flow_twist(&points, &flow, &mask).map_or(f64::NAN, |t| t.rotational_fraction);
     let axis_true = to64(&truth.axis);
     let axis_true_n = norm(&axis_true).max(1e-12);
     let (axis_error_deg, origin_error_m) =
@@ -119,6 +128,8 @@ pub fn sample_metrics(
         axis_error_deg,
         origin_error_m,
         class_correct: pred.is_prismatic() != revolute,
+        type_correct: (kind == ArticulationType::Prismatic) != revolute,
+        rotational_fraction,
         revolute,
     }
 }
@@ -144,8 +155,10 @@ pub struct MetricsSummary {
     pub origin_error_m_median: f64,
     /// Samples where articulation inference failed.
     pub inference_failures: usize,
-    /// Fraction of correct type predictions.
+    /// Fraction of correct classifier predictions.
     pub class_accuracy: f64,
+    /// Fraction of correct types after the flow's rotation check.
+    pub type_accuracy: f64,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -183,13 +196,14 @@ pub fn summarise(samples: &[SampleMetrics]) -> MetricsSummary {
         origin_error_m_median: median(origin),
         inference_failures: n - axis.len(),
         class_accuracy: samples.iter().filter(|s| s.class_correct).count() as f64 / n as f64,
+        type_accuracy: samples.iter().filter(|s| s.type_correct).count() as f64 / n as f64,
     }
 }
 
 /// Markdown table, one row per `(name, summary)`.
 pub fn markdown_table(rows: &[(String, MetricsSummary)]) -> String {
     let mut s = String::from(
-        "| category | samples | flow cos | flow RMSE | proj err [m] | axis err mean/median [deg] | origin err mean/median [m] | infer fails | class acc |\n|---|---|---|---|---|---|---|---|---|\n",
+        "| category | samples | flow cos | flow RMSE | proj err [m] | axis err mean/median [deg] | origin err mean/median [m] | infer fails | class acc | type acc |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let num = |v: f64, digits: usize| {
         if v.is_finite() {
@@ -200,7 +214,7 @@ pub fn markdown_table(rows: &[(String, MetricsSummary)]) -> String {
     };
     for (name, m) in rows {
         s.push_str(&format!(
-            "| {name} | {} | {} | {} | {} | {} / {} | {} / {} | {} | {} |\n",
+            "| {name} | {} | {} | {} | {} | {} / {} | {} / {} | {} | {} | {} |\n",
             m.samples,
             num(m.flow_cosine, 3),
             num(m.flow_rmse, 3),
@@ -210,7 +224,8 @@ pub fn markdown_table(rows: &[(String, MetricsSummary)]) -> String {
             num(m.origin_error_m_mean, 4),
             num(m.origin_error_m_median, 4),
             m.inference_failures,
-            num(m.class_accuracy, 3)
+            num(m.class_accuracy, 3),
+            num(m.type_accuracy, 3)
         ));
     }
     s

@@ -13,9 +13,10 @@ use flowbot_controller::sampling::farthest_point_sampling;
 use rayon::prelude::*;
 
 use crate::config::ModelConfig;
-use crate::inference::{CloudPrediction, predict_batch};
+use crate::inference::CloudPrediction;
 use crate::input::CloudInput;
 use crate::model::FlowProjNet;
+use crate::view_ensemble::{ViewRollError, predict_view_ensemble, validate_rolls};
 use crate::weights::{self, WeightsError};
 
 /// FlowProjNet perception.
@@ -25,6 +26,7 @@ pub struct FlowProjNetPerception {
     device: Device,
     pool: Option<rayon::ThreadPool>,
     name: String,
+    view_rolls_rad: Vec<f32>,
 }
 
 impl std::fmt::Debug for FlowProjNetPerception {
@@ -35,6 +37,7 @@ impl std::fmt::Debug for FlowProjNetPerception {
                 "threads",
                 &self.pool.as_ref().map(|p| p.current_num_threads()),
             )
+            .field("view_rolls_rad", &self.view_rolls_rad)
             .finish()
     }
 }
@@ -48,7 +51,22 @@ impl FlowProjNetPerception {
             device: Device::flex(),
             pool: None,
             name: "flowprojnet".to_string(),
+            view_rolls_rad: vec![0.0],
         }
+    }
+
+    /// Average every prediction over copies of the cloud rolled about the camera's line of sight
+    /// by these angles [rad] ([`crate::view_ensemble`]); `[0.0]`, the default, is one plain
+    /// prediction. Each angle costs one more cloud in the forward pass.
+    pub fn with_view_rolls(mut self, rolls_rad: &[f32]) -> Result<Self, ViewRollError> {
+        validate_rolls(rolls_rad)?;
+        self.view_rolls_rad = rolls_rad.to_vec();
+        Ok(self)
+    }
+
+    /// The roll angles of the view ensemble [rad].
+    pub fn view_rolls_rad(&self) -> &[f32] {
+        &self.view_rolls_rad
     }
 
     /// Load weights written by [`weights::save`].
@@ -125,10 +143,16 @@ impl FlowProjNetPerception {
             mask: sampled.iter().map(|&i| input.mask[i]).collect(),
             num_valid: len.min(n),
         };
-        let pred: CloudPrediction = predict_batch(&self.model, &self.cfg, &[cloud], &self.device)
-            .map_err(|e| PerceptionError::Failed(e.to_string()))?
-            .pop()
-            .ok_or_else(|| PerceptionError::Failed("no output".to_string()))?;
+        let camera = input.camera_position.map(|v| v as f32);
+        let pred: CloudPrediction = predict_view_ensemble(
+            &self.model,
+            &self.cfg,
+            &cloud,
+            camera,
+            &self.view_rolls_rad,
+            &self.device,
+        )
+        .map_err(|e| PerceptionError::Failed(e.to_string()))?;
         let source: Vec<usize> = if len > n {
             nearest_sampled(pts, &sampled)
         } else {

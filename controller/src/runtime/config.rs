@@ -132,6 +132,10 @@ pub struct ControllerConfig {
     /// the steps done so far (0: every lost grasp is a `grasp_lost` fault, the paper's protocol of
     /// one grasp per episode).
     pub max_regrasps: usize,
+    /// A part planned as prismatic becomes revolute when a later observation says so (the
+    /// classifier, or the flow's rotation check): a closed door can look like a drawer front, and
+    /// once it has turned a little its flow shows the hinge. The type never changes the other way.
+    pub revise_prismatic_type: bool,
     /// Tracking error that counts as "not following the plan" [m].
     pub no_progress_error_m: f64,
     /// How long the tracking error may exceed it [s].
@@ -195,6 +199,7 @@ impl Default for ControllerConfig {
             grasp_min_opening_m: 0.002,
             grasp_slip_m: 0.003,
             max_regrasps: 2,
+            revise_prismatic_type: false,
             no_progress_error_m: 0.08,
             no_progress_time_s: 1.0,
             timeout_s: 90.0,
@@ -289,6 +294,13 @@ impl ControllerConfig {
                 field: "arm_check_fraction",
                 value: self.arm_check_fraction,
                 reason: "must be a fraction within 0 … 1",
+            });
+        }
+        if let Err((field, value, reason)) = self.inference.validate() {
+            return Err(ConfigError {
+                field,
+                value,
+                reason,
             });
         }
         let f = self.contact.strong_flow_fraction;

@@ -10,7 +10,8 @@ use nalgebra::{Isometry3, Matrix6xX, SMatrix, SVector, Translation3, UnitQuatern
 use serde::Serialize;
 
 use crate::articulation::{
-    ArticulationEstimate, ArticulationType, InferenceError, InferenceMode, infer,
+    ArticulationEstimate, ArticulationType, InferenceConfig, InferenceError, InferenceMode,
+    check_type, infer,
 };
 use crate::ik::{DOF, IkSolver, pose_error};
 use crate::motion::{Track, append_cartesian_path, append_joint_motion, line_path, solve_sample};
@@ -817,9 +818,31 @@ impl Controller {
         (pre, grasp)
     }
 
-    fn kind_of(&mut self, pred: &Prediction) -> ArticulationType {
-        if self.kind.is_none() {
-            self.kind = pred.kind;
+    /// The inference settings of the policy: AP-only uses the projection as predicted and nothing
+    /// of the flow's twist (the paper's ablation); the others use the configured settings.
+    fn policy_inference(&self) -> InferenceConfig {
+        let mut icfg = self.cfg.inference;
+        if self.cfg.policy == Policy::ApOnly {
+            icfg.mode = InferenceMode::ApOnly;
+            icfg.twist_axis_weight = 0.0;
+        }
+        icfg
+    }
+
+    /// The joint type, fixed at the first observation: the perception's, checked against the
+    /// flow's rotational share ([`check_type`]).
+    fn kind_of(&mut self, input: &PerceptionInput<'_>, pred: &Prediction) -> ArticulationType {
+        let checked = pred
+            .kind
+            .map(|k| check_type(input.points, &pred.flow, input.mask, k, &self.cfg.inference));
+        match (self.kind, checked) {
+            (None, c) => self.kind = c,
+            (Some(ArticulationType::Prismatic), Some(ArticulationType::Revolute))
+                if self.cfg.revise_prismatic_type =>
+            {
+                self.kind = checked;
+            }
+            _ => {}
         }
         self.kind.unwrap_or(ArticulationType::Revolute)
     }
@@ -831,7 +854,7 @@ impl Controller {
         pred: &Prediction,
     ) -> Result<(), Reflex> {
         let now = state.time_s;
-        let kind = self.kind_of(pred);
+        let kind = self.kind_of(input, pred);
         let masked = input.mask.iter().filter(|m| **m).count();
         let x = self
             .robot
@@ -846,7 +869,7 @@ impl Controller {
             &pred.projection,
             input.mask,
             kind,
-            &self.cfg.inference,
+            &self.policy_inference(),
         )
         .ok();
         // A revolute part's handle runs along its hinge: the inferred axis is the fallback for
@@ -1236,10 +1259,7 @@ impl Controller {
         let remaining = self.cfg.max_steps.saturating_sub(self.steps_done).max(1);
         let mut out = match self.cfg.policy {
             Policy::FlowbotPp | Policy::ApOnly | Policy::OpenLoop => {
-                let mut icfg = self.cfg.inference;
-                if self.cfg.policy == Policy::ApOnly {
-                    icfg.mode = InferenceMode::ApOnly;
-                }
+                let icfg = self.policy_inference();
                 let est = match infer(
                     input.points,
                     &pred.flow,
@@ -1434,7 +1454,7 @@ impl Controller {
         pred: &Prediction,
     ) -> Result<(), Reflex> {
         let now = state.time_s;
-        let kind = self.kind_of(pred);
+        let kind = self.kind_of(input, pred);
         let masked = input.mask.iter().filter(|m| **m).count();
         // The grasp is rigidly attached: plan from where the part holds the gripper (measured) or
         // from the current reference pose. A measured start whose first step is out of reach falls

@@ -81,6 +81,10 @@ pub struct EpisodeArgs {
     /// project.
     #[arg(long, value_name = "FILE")]
     pub weights: Option<PathBuf>,
+    /// Learned perception: average each prediction over the cloud rolled about the line of sight
+    /// by these angles (comma separated) [deg]; 0 alone is one plain prediction.
+    #[arg(long, value_delimiter = ',', default_value = "0")]
+    pub view_rolls_deg: Vec<f32>,
 }
 
 impl EpisodeArgs {
@@ -90,6 +94,10 @@ impl EpisodeArgs {
             Some(f) => FlowProjNetPerception::load(f)?,
             None => FlowProjNetPerception::embedded()?,
         };
+        let rolls: Vec<f32> = self.view_rolls_deg.iter().map(|d| d.to_radians()).collect();
+        let p = p
+            .with_view_rolls(&rolls)
+            .context("option --view-rolls-deg")?;
         Ok(SharedFlowProjNet(Arc::new(p)))
     }
 

@@ -5,13 +5,14 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
-use flowbot_controller::articulation::InferenceConfig;
+use flowbot_controller::runtime::ControllerConfig;
 use flowbot_flowprojnet::burn::tensor::Device;
 use flowbot_flowprojnet::inference::predict_batch;
 use flowbot_flowprojnet::input::CloudInput;
 use flowbot_flowprojnet::metrics::{
     MetricsSummary, SampleMetrics, markdown_table, sample_metrics, summarise,
 };
+use flowbot_flowprojnet::view_ensemble::{predict_view_ensemble, validate_rolls};
 use flowbot_flowprojnet::weights;
 use rayon::prelude::*;
 
@@ -35,6 +36,24 @@ pub struct MetricsCmd {
     /// Output folder for metrics_<split>.{json,md} (default: the weights' folder).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Weight of the flow's twist axis in the revolute axis (`inference.twist_axis_weight`;
+    /// default: the controller's).
+    #[arg(long)]
+    twist_axis_weight: Option<f64>,
+    /// Rotational share above which a part classified prismatic counts as revolute
+    /// (`inference.prismatic_max_rotational_fraction`; default: the controller's; 1 turns the
+    /// check off).
+    #[arg(long)]
+    prismatic_max_rotational_fraction: Option<f64>,
+    /// Average each prediction over the cloud rolled about its camera's line of sight by these
+    /// angles (comma separated) [deg], as `eval --view-rolls-deg` does; 0 alone is one plain
+    /// prediction.
+    #[arg(long, value_delimiter = ',', default_value = "0")]
+    view_rolls_deg: Vec<f32>,
+    /// Also write one CSV row per sample: category, instance, true type, classifier logits,
+    /// rotational share, errors.
+    #[arg(long, value_name = "FILE")]
+    samples_csv: Option<PathBuf>,
 }
 
 impl MetricsCmd {
@@ -55,11 +74,32 @@ impl MetricsCmd {
         if split.clouds.is_empty() {
             anyhow::bail!("split {} of {} is empty", self.split, self.data.display());
         }
-        let inference = InferenceConfig::default();
+        let mut inference = ControllerConfig::default().inference;
+        if let Some(w) = self.twist_axis_weight {
+            inference.twist_axis_weight = w;
+        }
+        if let Some(f) = self.prismatic_max_rotational_fraction {
+            inference.prismatic_max_rotational_fraction = f;
+        }
+        if let Err((field, value, reason)) = inference.validate() {
+            anyhow::bail!("bad option for {field}: {value} {reason}");
+        }
+        let rolls: Vec<f32> = self.view_rolls_deg.iter().map(|d| d.to_radians()).collect();
+        validate_rolls(&rolls).context("option --view-rolls-deg")?;
+        let plain = rolls == [0.0];
         let mut per_sample: Vec<SampleMetrics> = Vec::with_capacity(split.clouds.len());
         for chunk in split.clouds.chunks(self.batch.max(1)) {
-            let inputs: Vec<CloudInput> = chunk.iter().map(|c| c.input.clone()).collect();
-            let preds = predict_batch(&model, &cfg, &inputs, &device)?;
+            let preds = if plain {
+                let inputs: Vec<CloudInput> = chunk.iter().map(|c| c.input.clone()).collect();
+                predict_batch(&model, &cfg, &inputs, &device)?
+            } else {
+                chunk
+                    .iter()
+                    .map(|c| {
+                        predict_view_ensemble(&model, &cfg, &c.input, c.camera_m, &rolls, &device)
+                    })
+                    .collect::<Result<Vec<_>, _>>()?
+            };
             let m: Vec<SampleMetrics> = chunk
                 .par_iter()
                 .zip(preds.par_iter())
@@ -89,6 +129,9 @@ impl MetricsCmd {
             }
         }
         rows.push(("all".to_string(), summarise(&per_sample)));
+        if let Some(path) = &self.samples_csv {
+            write_samples_csv(path, &index, &split.instances, &per_sample)?;
+        }
         let table = markdown_table(&rows);
         println!("{table}");
         let out = self.out.clone().unwrap_or_else(|| {
@@ -102,6 +145,8 @@ impl MetricsCmd {
             "split": self.split,
             "data": self.data.display().to_string(),
             "weights": self.weights.display().to_string(),
+            "inference": serde_json::to_value(inference)?,
+            "view_rolls_deg": self.view_rolls_deg,
             "categories": rows.iter().map(|(k, v)| (k.clone(), serde_json::to_value(v).unwrap_or_default())).collect::<serde_json::Map<_, _>>(),
         });
         let jp = out.join(format!("metrics_{}.json", self.split));
@@ -112,4 +157,37 @@ impl MetricsCmd {
         eprintln!("wrote {} and {}", jp.display(), mp.display());
         Ok(())
     }
+}
+
+/// One row per sample, in split order.
+fn write_samples_csv(
+    path: &std::path::Path,
+    index: &flowbot_flowprojnet::dataset::DatasetIndex,
+    instances: &[u32],
+    samples: &[SampleMetrics],
+) -> Result<()> {
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.5}"));
+    let mut text = String::from(
+        "category,instance,revolute,flow_cosine,flow_rmse,projection_error_m,axis_error_deg,origin_error_m,class_correct,type_correct,rotational_fraction\n",
+    );
+    for (m, &inst) in samples.iter().zip(instances) {
+        text.push_str(&format!(
+            "{},{},{},{:.5},{:.5},{:.5},{},{},{},{},{:.5}\n",
+            data::category(index, inst),
+            index
+                .instances
+                .get(inst as usize)
+                .map_or("unknown", |i| i.id.as_str()),
+            m.revolute,
+            m.flow_cosine,
+            m.flow_rmse,
+            m.projection_error_m,
+            opt(m.axis_error_deg),
+            opt(m.origin_error_m),
+            m.class_correct,
+            m.type_correct,
+            m.rotational_fraction,
+        ));
+    }
+    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
 }
