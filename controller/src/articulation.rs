@@ -68,7 +68,8 @@ pub struct InferenceConfig {
     pub twist_axis_weight: f64,
     /// A part the classifier calls prismatic is treated as revolute when rotation explains more
     /// than this share of its predicted flow ([`FlowTwist::rotational_fraction`], 0 … 1; 1 turns
-    /// the check off). See [`check_type`].
+    /// the check off). See [`check_type`]. The default 0.03 was chosen on the validation clouds
+    /// (there it changes no type; 0.02 turns one correct prismatic call into an error).
     ///
     /// [`FlowTwist::rotational_fraction`]: crate::flow_twist::FlowTwist::rotational_fraction
     pub prismatic_max_rotational_fraction: f64,
@@ -84,7 +85,7 @@ impl Default for InferenceConfig {
             inlier_angle_rad: 10f64.to_radians(),
             inlier_distance_m: 0.03,
             twist_axis_weight: 0.0,
-            prismatic_max_rotational_fraction: 1.0,
+            prismatic_max_rotational_fraction: 0.03,
         }
     }
 }

@@ -433,11 +433,12 @@ fn when_the_projection_tilts_the_axis_expect_the_twist_weight_to_pull_it_back_to
 #[test]
 fn when_a_prismatic_call_meets_a_turning_flow_expect_revolute_and_otherwise_no_change() {
     let mut rng = ChaCha8Rng::seed_from_u64(22);
-    let cfg = InferenceConfig {
-        prismatic_max_rotational_fraction: 0.03,
+    let cfg = InferenceConfig::default();
+    assert_eq!(cfg.prismatic_max_rotational_fraction, 0.03);
+    let off = InferenceConfig {
+        prismatic_max_rotational_fraction: 1.0,
         ..Default::default()
     };
-    let off = InferenceConfig::default();
     for case in 0..cases() / 10 {
         let part = revolute_part(&mut rng, 100);
         let (p, f, m) = (&part.points, &part.flow, &part.mask);
@@ -451,7 +452,7 @@ fn when_a_prismatic_call_meets_a_turning_flow_expect_revolute_and_otherwise_no_c
             check_type(p, f, m, ArticulationType::Revolute, &cfg),
             ArticulationType::Revolute
         );
-        // The check off (the default): the classifier's word stands.
+        // The check off: the classifier's word stands.
         assert_eq!(
             check_type(p, f, m, ArticulationType::Prismatic, &off),
             ArticulationType::Prismatic
