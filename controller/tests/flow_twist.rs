@@ -5,18 +5,8 @@ use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-fn unit(rng: &mut ChaCha8Rng) -> Vector3<f64> {
-    loop {
-        let v = Vector3::new(
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-            rng.random_range(-1.0..1.0),
-        );
-        if v.norm() > 0.1 && v.norm() < 1.0 {
-            return v.normalize();
-        }
-    }
-}
+mod common;
+use common::unit;
 
 /// A flat panel of points (a door leaf) with a random pose, its centre at `centre`.
 fn panel(rng: &mut ChaCha8Rng, centre: Vector3<f64>) -> Vec<Vector3<f64>> {

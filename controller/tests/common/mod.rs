@@ -7,6 +7,9 @@ use flowbot_controller::articulation::ArticulationType;
 use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
 use flowbot_controller::runtime::{Controller, ControllerConfig};
 use flowbot_controller::{JointCommand, JointState, RobotDescription};
+use nalgebra::Vector3;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
 
 /// Camera position handed to the controller with every observation [m].
 pub const CAMERA_M: [f64; 3] = [0.1, -1.0, 1.4];
@@ -75,5 +78,19 @@ impl Perception for UniformSlide {
     }
     fn name(&self) -> &str {
         "uniform_slide"
+    }
+}
+
+/// A random unit vector, uniform on the sphere (rejection sampling in the unit ball).
+pub fn unit(rng: &mut ChaCha8Rng) -> Vector3<f64> {
+    loop {
+        let v = Vector3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        );
+        if v.norm() > 0.1 && v.norm() < 1.0 {
+            return v.normalize();
+        }
     }
 }
