@@ -73,15 +73,10 @@ pub fn predict_view_ensemble(
     let c = centre_of(cloud);
     let d = [c[0] - camera_m[0], c[1] - camera_m[1], c[2] - camera_m[2]];
     let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-    let sight = if len.is_finite() && len > 1e-6 {
-        [d[0] / len, d[1] / len, d[2] / len]
+    let (sight, angles): ([f32; 3], Vec<f32>) = if len.is_finite() && len > 1e-6 {
+        ([d[0] / len, d[1] / len, d[2] / len], rolls_rad.to_vec())
     } else {
-        [0.0, 0.0, 1.0]
-    };
-    let angles: Vec<f32> = if len.is_finite() && len > 1e-6 {
-        rolls_rad.to_vec()
-    } else {
-        vec![0.0; rolls_rad.len().max(1)]
+        ([0.0, 0.0, 1.0], vec![0.0; rolls_rad.len().max(1)])
     };
     let copies: Vec<CloudInput> = angles
         .iter()

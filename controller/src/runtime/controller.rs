@@ -832,17 +832,18 @@ impl Controller {
     /// The joint type, fixed at the first observation: the perception's, checked against the
     /// flow's rotational share ([`check_type`]).
     fn kind_of(&mut self, input: &PerceptionInput<'_>, pred: &Prediction) -> ArticulationType {
-        let checked = pred
-            .kind
-            .map(|k| check_type(input.points, &pred.flow, input.mask, k, &self.cfg.inference));
-        match (self.kind, checked) {
-            (None, c) => self.kind = c,
-            (Some(ArticulationType::Prismatic), Some(ArticulationType::Revolute))
-                if self.cfg.revise_prismatic_type =>
-            {
-                self.kind = checked;
+        // Once fixed, the type changes only from prismatic to revolute, and only when revising.
+        let open = match self.kind {
+            None => true,
+            Some(k) => k == ArticulationType::Prismatic && self.cfg.revise_prismatic_type,
+        };
+        if open {
+            let checked = pred
+                .kind
+                .map(|k| check_type(input.points, &pred.flow, input.mask, k, &self.cfg.inference));
+            if self.kind.is_none() || checked == Some(ArticulationType::Revolute) {
+                self.kind = checked.or(self.kind);
             }
-            _ => {}
         }
         self.kind.unwrap_or(ArticulationType::Revolute)
     }

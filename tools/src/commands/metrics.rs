@@ -50,8 +50,8 @@ pub struct MetricsCmd {
     /// prediction.
     #[arg(long, value_delimiter = ',', default_value = "0")]
     view_rolls_deg: Vec<f32>,
-    /// Also write one CSV row per sample: category, instance, true type, classifier logits,
-    /// rotational share, errors.
+    /// Also write one CSV row per sample: category, instance, true type, flow and projection
+    /// errors, axis and origin errors, classifier and checked type correct, rotational share.
     #[arg(long, value_name = "FILE")]
     samples_csv: Option<PathBuf>,
 }
