@@ -75,6 +75,24 @@ fn when_more_regrasps_than_the_cap_are_asked_for_expect_an_error_naming_the_fiel
 }
 
 #[test]
+fn when_more_stall_recoveries_than_the_cap_are_asked_for_expect_an_error_naming_the_field() {
+    use flowbot_controller::runtime::config::MAX_STALL_RECOVERIES;
+    let cfg = ControllerConfig {
+        max_stall_recoveries: MAX_STALL_RECOVERIES + 1,
+        ..Default::default()
+    };
+    let msg = refused(cfg);
+    assert!(msg.contains("max_stall_recoveries"), "{msg}");
+    for ok in [0, MAX_STALL_RECOVERIES] {
+        let cfg = ControllerConfig {
+            max_stall_recoveries: ok,
+            ..Default::default()
+        };
+        cfg.validate().unwrap();
+    }
+}
+
+#[test]
 fn when_an_inference_fraction_or_tolerance_is_out_of_range_expect_an_error_naming_it() {
     use flowbot_controller::articulation::{Aggregation, InferenceConfig};
     let with = |f: &dyn Fn(&mut InferenceConfig)| {

@@ -61,14 +61,33 @@ fn when_the_controller_ticks_through_a_whole_episode_expect_zero_allocations_per
             }
             TickStatus::Running => {}
         }
-        // Perfect tracking of the reference; the gripper closes on a 22 mm handle.
-        common::track_perfectly(&mut state, &cmd);
-        if ctrl.phase() == Phase::Articulate && ctrl.steps_done() >= 14 {
+        // In the second segment the part holds the arm still until the controller sees the
+        // stall; the ticks of its recovery (stop, yield, observe again) are counted too.
+        if ctrl.steps_done() >= 7 && ctrl.stall_recoveries_done() == 0 {
+            state.time_s += 1e-3;
+            state.velocity_rad_s = [0.0; 7];
+        } else {
+            // Perfect tracking of the reference; the gripper closes on a 22 mm handle.
+            common::track_perfectly(&mut state, &cmd);
+        }
+        if ctrl.phase() == Phase::Articulate && ctrl.steps_done() >= 21 {
             ctrl.request_release();
         }
         ticks += 1;
     }
-    for p in ["Approach", "Grasp", "Articulate", "Release", "Retreat"] {
+    assert_eq!(
+        ctrl.stall_recoveries_done(),
+        1,
+        "the stall was not recovered"
+    );
+    for p in [
+        "Approach",
+        "Grasp",
+        "Articulate",
+        "Replan",
+        "Release",
+        "Retreat",
+    ] {
         assert!(phases.contains(p), "phase {p} was never ticked: {phases:?}");
     }
     assert!(counted > 10_000, "only {counted} ticks counted");

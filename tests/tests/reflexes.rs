@@ -168,6 +168,13 @@ fn when_the_part_joint_is_locked_expect_the_arm_stops_with_bounded_force() {
         f.reflex
     );
     assert_eq!(f.history.len(), 50);
+    if f.reflex.name() == "no_progress" {
+        // Every stall recovery was spent first (the lock never lets go).
+        assert_eq!(
+            r.metrics.stall_recoveries,
+            ControllerConfig::default().max_stall_recoveries
+        );
+    }
     assert!(
         r.metrics.normalized_distance > 0.9,
         "a locked drawer moved: {}",
@@ -180,6 +187,48 @@ fn when_the_part_joint_is_locked_expect_the_arm_stops_with_bounded_force() {
             assert!(t.abs() <= l, "torque {t} above {l}");
         }
     }
+}
+
+#[test]
+fn when_the_part_joint_is_locked_for_a_while_expect_a_stall_recovery_and_the_drawer_opened() {
+    // The drawer's articulation starts at about 4.5 s; the lock holds it from 5 s to 8 s.
+    let ep = EpisodeConfig {
+        faults: FaultInjection {
+            lock_part_after_s: Some(5.0),
+            lock_part_for_s: Some(3.0),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let r = drawer_with(ep, |_| {});
+    assert!(r.fault.is_none(), "fault {:?}", r.fault.map(|f| f.detail));
+    assert!(
+        r.metrics.stall_recoveries >= 1,
+        "{} stall recoveries",
+        r.metrics.stall_recoveries
+    );
+    assert_eq!(r.metrics.limit_violations, 0);
+    assert!(
+        r.metrics.success,
+        "normalized distance {}",
+        r.metrics.normalized_distance
+    );
+    // Without stall recovery the same lock is a `no_progress` fault.
+    let ep = EpisodeConfig {
+        faults: FaultInjection {
+            lock_part_after_s: Some(5.0),
+            lock_part_for_s: Some(3.0),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let cfg = ControllerConfig {
+        max_stall_recoveries: 0,
+        ..Default::default()
+    };
+    let r = drawer_with_controller(ep, |_| {}, &cfg);
+    expect_reflex(&r, "no_progress");
+    assert_eq!(r.metrics.stall_recoveries, 0);
 }
 
 #[test]

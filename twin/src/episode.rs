@@ -92,6 +92,9 @@ pub struct EpisodeMetrics {
     pub replans: usize,
     /// Lost grasps recovered by a new grasp (`ControllerConfig::max_regrasps`).
     pub regrasps: usize,
+    /// Stalls recovered by stopping, yielding and observing again
+    /// (`ControllerConfig::max_stall_recoveries`).
+    pub stall_recoveries: usize,
     /// Articulation steps executed.
     pub steps: usize,
     /// Grasp-site path length [m].
@@ -389,6 +392,7 @@ pub fn run_episode_with(
         wall_time_s: wall.elapsed().as_secs_f64(),
         replans,
         regrasps: ctrl.regrasps_done(),
+        stall_recoveries: ctrl.stall_recoveries_done(),
         steps: ctrl.steps_done(),
         ee_path_length_m: path_len,
         ee_rms_jerk_m_s3: if jerk_sq.1 > 0 {

@@ -95,6 +95,8 @@ pub struct Twin {
     velocity_ref: Option<[f64; ARM_DOF]>,
     /// Fault-injection hooks (simulated hardware faults).
     pub faults: FaultInjection,
+    /// The target joint's own (friction loss, damping) while a fault injection locks it.
+    unlocked_joint: Option<(f64, f64)>,
     /// Copies of the simulation state for the extra ray-casting threads (their positions are
     /// synchronised before every render).
     ray_scratch: Vec<MjData<Box<MjModel>>>,
@@ -112,6 +114,9 @@ pub struct FaultInjection {
     pub gripper_slip_for_s: Option<f64>,
     /// From this simulated time on, the target part's joint is locked (huge friction) [s].
     pub lock_part_after_s: Option<f64>,
+    /// How long the lock lasts [s] (none: to the end of the episode); then the joint's own
+    /// friction is restored.
+    pub lock_part_for_s: Option<f64>,
     /// From this simulated time on, observations carry no point of the target part (as if
     /// something hid it from the camera) [s].
     pub hide_part_after_s: Option<f64>,
@@ -391,6 +396,7 @@ impl Twin {
             torque: [0.0; ARM_DOF],
             velocity_ref: None,
             faults: FaultInjection::default(),
+            unlocked_joint: None,
             ray_scratch: Vec::new(),
         };
         twin.effort_nm.copy_from_slice(&twin.robot.limits.effort_nm);
@@ -713,10 +719,35 @@ impl Twin {
         {
             g = flowbot_robots::sawyer::FINGER_TRAVEL_M;
         }
-        if self.faults.lock_part_after_s.is_some_and(|t0| t >= t0) {
-            let dof = self.data.model().jnt_dofadr()[self.parts[self.target].joint_id] as usize;
-            // SAFETY: only a scalar parameter of the model changes; the layout stays the same.
-            unsafe { self.data.model_mut().dof_frictionloss_mut()[dof] = 1e4 };
+        let locked = self
+            .faults
+            .lock_part_after_s
+            .is_some_and(|t0| t >= t0 && self.faults.lock_part_for_s.is_none_or(|d| t < t0 + d));
+        let dof = self.data.model().jnt_dofadr()[self.parts[self.target].joint_id] as usize;
+        // Locked: a friction loss far above any force the arm can apply, and a damping that
+        // keeps the soft friction constraint from creeping under a sustained push (the
+        // implicitfast integrator treats damping implicitly).
+        match (locked, self.unlocked_joint) {
+            (true, None) => {
+                let m = self.data.model();
+                self.unlocked_joint = Some((m.dof_frictionloss()[dof], m.dof_damping()[dof]));
+                // SAFETY: only scalar parameters of the model change; the layout stays the same.
+                unsafe {
+                    let m = self.data.model_mut();
+                    m.dof_frictionloss_mut()[dof] = 1e4;
+                    m.dof_damping_mut()[dof] = 1e5;
+                }
+            }
+            (false, Some((frictionloss, damping))) => {
+                self.unlocked_joint = None;
+                // SAFETY: as above.
+                unsafe {
+                    let m = self.data.model_mut();
+                    m.dof_frictionloss_mut()[dof] = frictionloss;
+                    m.dof_damping_mut()[dof] = damping;
+                }
+            }
+            _ => {}
         }
         let ctrl = self.data.ctrl_mut();
         for i in 0..ARM_DOF {

@@ -97,6 +97,9 @@ impl Default for ImpedanceConfig {
 /// Largest accepted `max_regrasps`.
 pub const MAX_REGRASPS: usize = 5;
 
+/// Largest accepted `max_stall_recoveries`.
+pub const MAX_STALL_RECOVERIES: usize = 5;
+
 /// Everything the controller needs besides the robot description.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -136,6 +139,16 @@ pub struct ControllerConfig {
     /// classifier, or the flow's rotation check): a closed door can look like a drawer front, and
     /// once it has turned a little its flow shows the hinge. The type never changes the other way.
     pub revise_prismatic_type: bool,
+    /// As `revise_prismatic_type`, but only at the first observation after the prismatic plan
+    /// failed (a stall recovered, or a lost grasp): a straight pull that the part does not
+    /// follow is the evidence that the part turns. A pull that works keeps its type.
+    pub revise_prismatic_type_after_failure: bool,
+    /// How many times a stall (the end effector farther than `no_progress_error_m` from its
+    /// reference for `no_progress_time_s`) is recovered instead of faulting: the motion stops
+    /// smoothly, the held reference yields to the measured pose, and the controller observes
+    /// again and replans from where the part holds the gripper (during a regrasp's back-off: from
+    /// where the back-off got to). 0: every stall is a `no_progress` fault.
+    pub max_stall_recoveries: usize,
     /// Tracking error that counts as "not following the plan" [m].
     pub no_progress_error_m: f64,
     /// How long the tracking error may exceed it [s].
@@ -200,6 +213,8 @@ impl Default for ControllerConfig {
             grasp_slip_m: 0.003,
             max_regrasps: 2,
             revise_prismatic_type: false,
+            revise_prismatic_type_after_failure: true,
+            max_stall_recoveries: 2,
             no_progress_error_m: 0.08,
             no_progress_time_s: 1.0,
             timeout_s: 90.0,
@@ -279,6 +294,13 @@ impl ControllerConfig {
                 field: "max_regrasps",
                 value: self.max_regrasps as f64,
                 reason: "must be at most 5 (each attempt costs an observation and an approach)",
+            });
+        }
+        if self.max_stall_recoveries > MAX_STALL_RECOVERIES {
+            return Err(ConfigError {
+                field: "max_stall_recoveries",
+                value: self.max_stall_recoveries as f64,
+                reason: "must be at most 5 (each recovery costs a stop and an observation)",
             });
         }
         if self.rate_hz < 50.0 || self.rate_hz > 10_000.0 {

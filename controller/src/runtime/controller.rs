@@ -186,6 +186,19 @@ pub struct Controller {
     regrasps_done: usize,
     /// Gripper opening measured when the grasp closed [m].
     held_opening_m: f64,
+    /// A stall is being recovered: the motion stops smoothly, the held reference yields to the
+    /// measured pose, and a new observation follows (`ControllerConfig::max_stall_recoveries`).
+    yielding: bool,
+    /// When the held reference began to yield [s] (none while the motion is still stopping).
+    yield_since_s: Option<f64>,
+    /// Largest gap between the yielding reference and the measured joints [rad].
+    yield_gap_rad: f64,
+    /// Stalls recovered so far.
+    stall_recoveries_done: usize,
+    /// Tracking error of the last impedance tick [m].
+    last_tracking_error_m: f64,
+    /// The plan failed (a stall or a lost grasp) since the type was last checked.
+    failed_since_type_check: bool,
     /// Per-replan log (appended outside the tick).
     pub replans: Vec<ReplanRecord>,
     fault: Option<FaultReport>,
@@ -195,6 +208,12 @@ pub struct Controller {
 const FINGER_OPEN_M: f64 = 0.020833;
 /// Duration of a smooth stop along the current segment [s].
 const STOP_TIME_S: f64 = 0.8;
+/// Time constant of the held reference yielding to the measured pose after a stall [s].
+const YIELD_TIME_CONSTANT_S: f64 = 0.1;
+/// Longest wait for the yielding reference to settle before the next observation is taken [s].
+const YIELD_SETTLE_MAX_S: f64 = 1.0;
+/// Joint gap below which the yielding reference counts as settled [rad].
+const YIELD_SETTLED_RAD: f64 = 0.01;
 
 fn pose_of(w: &Waypoint) -> Isometry3<f64> {
     Isometry3::from_parts(
@@ -251,6 +270,12 @@ impl Controller {
             regrasp_pending: false,
             regrasps_done: 0,
             held_opening_m: 0.0,
+            yielding: false,
+            yield_since_s: None,
+            yield_gap_rad: 0.0,
+            stall_recoveries_done: 0,
+            last_tracking_error_m: 0.0,
+            failed_since_type_check: false,
             replans: Vec::new(),
             fault: None,
             peak_force_n: 0.0,
@@ -290,10 +315,12 @@ impl Controller {
         self.drive = Drive::Impedance;
     }
 
+    /// A new track starts: full playback rate, no stop, and a stall recovery (if any) is over.
     fn restart_track(&mut self) {
         self.cursor = 0.0;
         self.rate = 1.0;
         self.stop_t0 = None;
+        self.yielding = false;
     }
 
     /// Reference at the fractional track position `c`: (q, qd scaled by the playback rate, pose).
@@ -350,6 +377,11 @@ impl Controller {
         self.regrasps_done
     }
 
+    /// Stalls recovered so far (see `ControllerConfig::max_stall_recoveries`).
+    pub fn stall_recoveries_done(&self) -> usize {
+        self.stall_recoveries_done
+    }
+
     /// Largest unclamped compliance force seen [N].
     pub fn peak_force_n(&self) -> f64 {
         self.peak_force_n
@@ -374,6 +406,8 @@ impl Controller {
         }
         self.regrasps_done += 1;
         self.regrasp_pending = true;
+        // Losing the part while pulling it (not missing it at the grasp) is a failed plan.
+        self.failed_since_type_check |= matches!(self.phase, Phase::Articulate | Phase::Replan);
         self.off_track_since = None;
         self.force_high_since = None;
         match self.phase {
@@ -385,6 +419,74 @@ impl Controller {
             _ => self.begin_release(now),
         }
         true
+    }
+
+    /// A stall (the end effector far from its reference for too long): recover it if attempts
+    /// are left (true), else the caller faults with `no_progress` (false). Moving along a track,
+    /// the reference first stops smoothly; held, it yields to the measured pose at once. The
+    /// phase then goes on as after any stop: a new observation, or the release and retreat.
+    fn try_yield(&mut self, now: f64) -> bool {
+        if self.stall_recoveries_done >= self.cfg.max_stall_recoveries {
+            return false;
+        }
+        self.stall_recoveries_done += 1;
+        self.failed_since_type_check |= matches!(self.phase, Phase::Articulate | Phase::Replan);
+        self.yielding = true;
+        self.yield_since_s = None;
+        self.off_track_since = None;
+        if matches!(self.phase, Phase::Articulate | Phase::Retreat) && self.stop_t0.is_none() {
+            self.stop_t0 = Some(now);
+        }
+        true
+    }
+
+    /// Whether the held reference is still settling onto the measured pose after a stall (its
+    /// motion still stopping, or the tip more than a quarter of `no_progress_error_m` or a
+    /// joint more than [`YIELD_SETTLED_RAD`] away): the next observation waits for it, at most
+    /// [`YIELD_SETTLE_MAX_S`] from when the reference began to yield.
+    fn settling(&self, now: f64) -> bool {
+        if !self.yielding {
+            return false;
+        }
+        match self.yield_since_s {
+            None => true,
+            Some(t0) => {
+                now - t0 < YIELD_SETTLE_MAX_S
+                    && (self.last_tracking_error_m > 0.25 * self.cfg.no_progress_error_m
+                        || self.yield_gap_rad > YIELD_SETTLED_RAD)
+            }
+        }
+    }
+
+    /// One tick of the held reference yielding to the measured arm: the reference joints follow
+    /// the measured ones with a first-order lag of time constant [`YIELD_TIME_CONSTANT_S`], each
+    /// joint's step bounded by half its velocity limit so the commanded position stays
+    /// continuous and each joint kept within its position limits, and the reference pose is
+    /// theirs. Allocation-free.
+    fn yield_reference(&mut self, state: &JointState<DOF>) {
+        if self.yield_since_s.is_none() {
+            self.yield_since_s = Some(state.time_s);
+        }
+        let dt = 1.0 / self.cfg.rate_hz; // [s]
+        let a = (dt / YIELD_TIME_CONSTANT_S).min(1.0);
+        let mut gap_rad: f64 = 0.0;
+        for i in 0..DOF {
+            let max_step_rad = 0.5 * self.robot.limits.velocity_rad_s[i] * dt;
+            let step = a * (state.position_rad[i] - self.ref_q[i]);
+            // A joint pushed past its limit (the plant's limits are soft) is followed only up to
+            // the limit: the command stays within what validation accepts.
+            let lim = &self.robot.limits;
+            self.ref_q[i] = (self.ref_q[i] + step.clamp(-max_step_rad, max_step_rad))
+                .clamp(lim.position_min_rad[i], lim.position_max_rad[i]);
+            gap_rad = gap_rad.max((state.position_rad[i] - self.ref_q[i]).abs());
+        }
+        self.yield_gap_rad = gap_rad;
+        self.ref_qd = [0.0; DOF];
+        // The reference pose stays the one of the reference joints: a track planned from here
+        // starts where the command is.
+        if let Ok(pose) = self.robot.chain.forward(&self.ref_q) {
+            self.ref_pose = pose;
+        }
     }
 
     fn fault_now(&mut self, reflex: Reflex, time_s: f64, detail: String) {
@@ -519,6 +621,14 @@ impl Controller {
             }
             Phase::Observe | Phase::Replan | Phase::Done | Phase::Fault => {}
         }
+        if self.yielding
+            && !matches!(
+                self.phase,
+                Phase::Approach | Phase::Articulate | Phase::Retreat | Phase::Done | Phase::Fault
+            )
+        {
+            self.yield_reference(state);
+        }
         if self.release_requested && self.phase == Phase::Observe && self.regrasp_pending {
             // The part reached the goal while the grasp was being recovered: nothing left to do.
             self.pending = Pending::None;
@@ -549,7 +659,7 @@ impl Controller {
                 TickStatus::Fault(r),
             );
         }
-        if self.pending != Pending::None {
+        if self.pending != Pending::None && !self.settling(now) {
             status = TickStatus::NeedsService;
         }
         if self.phase == Phase::Done {
@@ -607,11 +717,15 @@ impl Controller {
                     );
                 }
             }
-            // No progress: the end effector is far from its reference for too long.
+            // No progress: the end effector is far from its reference for too long. A stall
+            // being recovered is not counted again while its motion stops and its reference
+            // yields.
             let err = tracking_error_m;
-            if err > self.cfg.no_progress_error_m {
+            self.last_tracking_error_m = err;
+            let recovering = self.settling(now);
+            if err > self.cfg.no_progress_error_m && !recovering {
                 let since = *self.off_track_since.get_or_insert(now);
-                if now - since > self.cfg.no_progress_time_s {
+                if now - since > self.cfg.no_progress_time_s && !self.try_yield(now) {
                     let r = Reflex::NoProgress { error_m: err };
                     self.fault_now(r, now, "the end effector stopped following the plan".into());
                     return (
@@ -624,8 +738,9 @@ impl Controller {
             }
         }
         if let Err(r) = self.validator.validate(now, &cmd) {
-            self.fault_now(r, now, "command validation".into());
+            // The rejected command is the last cycle of the fault report.
             self.history.push(self.record(state, &cmd));
+            self.fault_now(r, now, "command validation".into());
             return (
                 JointCommand::hold(state.position_rad, self.gripper_m),
                 TickStatus::Fault(r),
@@ -830,12 +945,20 @@ impl Controller {
     }
 
     /// The joint type, fixed at the first observation: the perception's, checked against the
-    /// flow's rotational share ([`check_type`]).
+    /// flow's rotational share ([`check_type`]). A prismatic type may later become revolute
+    /// (`revise_prismatic_type`, or `revise_prismatic_type_after_failure` at the first
+    /// observation after a stall or a lost grasp while pulling).
     fn kind_of(&mut self, input: &PerceptionInput<'_>, pred: &Prediction) -> ArticulationType {
-        // Once fixed, the type changes only from prismatic to revolute, and only when revising.
+        // Once fixed, the type changes only from prismatic to revolute, and only when revising:
+        // always, or after the prismatic plan failed.
+        let failed = std::mem::take(&mut self.failed_since_type_check);
         let open = match self.kind {
             None => true,
-            Some(k) => k == ArticulationType::Prismatic && self.cfg.revise_prismatic_type,
+            Some(k) => {
+                k == ArticulationType::Prismatic
+                    && (self.cfg.revise_prismatic_type
+                        || (self.cfg.revise_prismatic_type_after_failure && failed))
+            }
         };
         if open {
             let checked = pred

@@ -85,6 +85,9 @@ struct Row {
     /// Lost grasps recovered (rows written before the regrasp existed: 0).
     #[serde(default)]
     regrasps: usize,
+    /// Stalls recovered (rows written before the stall recovery existed: 0).
+    #[serde(default)]
+    stall_recoveries: usize,
     ee_path_length_m: f64,
     part_velocity_sign_changes: usize,
     peak_force_n: f64,
@@ -304,6 +307,7 @@ impl EvalCmd {
                     wall_time_s: m.wall_time_s,
                     replans: m.replans,
                     regrasps: m.regrasps,
+                    stall_recoveries: m.stall_recoveries,
                     ee_path_length_m: m.ee_path_length_m,
                     part_velocity_sign_changes: m.part_velocity_sign_changes,
                     peak_force_n: m.peak_force_n,
@@ -335,11 +339,11 @@ impl EvalCmd {
         done.sort_by_key(|r| (r.unit(), r.method(), r.seed));
         // CSV.
         let mut csv = String::from(
-            "part,policy,seed,normalized_distance,success,sim_time_s,wall_time_s,replans,regrasps,ee_path_length_m,part_velocity_sign_changes,peak_force_n,limit_violations,fault,instance,category,split,perception\n",
+            "part,policy,seed,normalized_distance,success,sim_time_s,wall_time_s,replans,regrasps,stall_recoveries,ee_path_length_m,part_velocity_sign_changes,peak_force_n,limit_violations,fault,instance,category,split,perception\n",
         );
         for r in &done {
             csv += &format!(
-                "{},{},{},{:.6},{},{:.3},{:.3},{},{},{:.4},{},{:.2},{},{},{},{},{},{}\n",
+                "{},{},{},{:.6},{},{:.3},{:.3},{},{},{},{:.4},{},{:.2},{},{},{},{},{},{}\n",
                 r.part,
                 r.policy,
                 r.seed,
@@ -349,6 +353,7 @@ impl EvalCmd {
                 r.wall_time_s,
                 r.replans,
                 r.regrasps,
+                r.stall_recoveries,
                 r.ee_path_length_m,
                 r.part_velocity_sign_changes,
                 r.peak_force_n,

@@ -1,0 +1,311 @@
+//! A stall is recovered (`max_stall_recoveries`): when the part stops the arm, the controller
+//! stops its motion smoothly, lets the held reference yield to where the arm is, observes again
+//! and replans from there, every command still passing validation; without recoveries left it
+//! faults with `no_progress`.
+
+mod common;
+
+use flowbot_controller::articulation::ArticulationType;
+use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
+use flowbot_controller::runtime::{ControllerConfig, Phase, Reflex, TickStatus};
+
+/// How long the part holds the arm still.
+#[derive(Clone, Copy, PartialEq)]
+enum Block {
+    /// Until the controller has recovered this many stalls (then the part moves freely again).
+    UntilRecovered(usize),
+    /// To the end of the episode.
+    Forever,
+    /// Not at all.
+    Never,
+}
+
+struct Outcome {
+    status: TickStatus,
+    recoveries: usize,
+    phases: Vec<Phase>,
+    /// Observations served while the arm was held up or just after, with the distance between
+    /// the commanded and the measured joint positions at that moment [rad].
+    observations_after_stall: Vec<f64>,
+    steps_done: usize,
+    /// Largest change of the commanded joint positions from one tick to the next [rad].
+    largest_command_step_rad: f64,
+    /// The type each plan was made with, in order.
+    kinds: Vec<Option<ArticulationType>>,
+}
+
+/// Run with `cfg` until the controller finishes or faults. 0.2 s into the first articulation
+/// segment the part stops moving and holds the arm where it is (the arm's joints stay put while
+/// the reference runs on), as `block` says; otherwise the arm tracks perfectly.
+fn run(cfg: ControllerConfig, block: Block) -> Outcome {
+    run_with(cfg, block, &mut common::UniformSlide([-1.0, 0.0, 0.0]))
+}
+
+/// As [`run`], with the perception given.
+fn run_with(cfg: ControllerConfig, block: Block, perception: &mut dyn Perception) -> Outcome {
+    let (mut ctrl, mut state) = common::started(cfg);
+    let (pts, mask) = common::panel_with_handle();
+    let mut phases: Vec<Phase> = Vec::new();
+    let mut articulating_since = None;
+    let mut blocked = false;
+    let mut observations_after_stall = Vec::new();
+    let mut last_cmd_q: Option<[f64; 7]> = None;
+    let mut largest_command_step_rad: f64 = 0.0;
+    let mut status = TickStatus::Running;
+    for _ in 0..300_000 {
+        let (cmd, s) = ctrl.tick(&state);
+        status = s;
+        let phase = ctrl.phase();
+        if phases.last() != Some(&phase) {
+            phases.push(phase);
+        }
+        if let Some(prev) = last_cmd_q {
+            for (a, b) in prev.iter().zip(&cmd.position_rad) {
+                largest_command_step_rad = largest_command_step_rad.max((a - b).abs());
+            }
+        }
+        last_cmd_q = Some(cmd.position_rad);
+        match status {
+            TickStatus::Fault(_) | TickStatus::Done => break,
+            TickStatus::NeedsService => {
+                if ctrl.stall_recoveries_done() > 0 && observations_after_stall.len() < 4 {
+                    let gap = cmd
+                        .position_rad
+                        .iter()
+                        .zip(&state.position_rad)
+                        .map(|(a, b)| (a - b).abs())
+                        .fold(0.0, f64::max);
+                    observations_after_stall.push(gap);
+                }
+                let input = PerceptionInput {
+                    points: &pts,
+                    mask: &mask,
+                    camera_position: common::CAMERA_M,
+                };
+                let _ = ctrl.service(&state, perception, Some(input));
+            }
+            TickStatus::Running => {}
+        }
+        if phase == Phase::Articulate {
+            let t0 = *articulating_since.get_or_insert(state.time_s);
+            if state.time_s - t0 > 0.2 && ctrl.stall_recoveries_done() == 0 && block != Block::Never
+            {
+                blocked = true;
+            }
+        }
+        if let Block::UntilRecovered(n) = block
+            && blocked
+            && ctrl.stall_recoveries_done() >= n
+            && phase != Phase::Articulate
+        {
+            blocked = false;
+        }
+        if blocked {
+            // The part holds the arm: time passes, the joints stay where they are.
+            state.time_s += 1e-3;
+            state.velocity_rad_s = [0.0; 7];
+        } else {
+            common::track_perfectly(&mut state, &cmd);
+        }
+    }
+    Outcome {
+        status,
+        recoveries: ctrl.stall_recoveries_done(),
+        phases,
+        observations_after_stall,
+        steps_done: ctrl.steps_done(),
+        largest_command_step_rad,
+        kinds: ctrl.replans.iter().map(|r| r.kind).collect(),
+    }
+}
+
+/// The classifier always says prismatic. The first observation's flow is a uniform pull along
+/// −x; every later one turns about a vertical hinge at the panel's edge (x = 0.75, y = −0.2), so
+/// the flow's rotation check calls it revolute.
+struct HingeSeenLater {
+    calls: usize,
+}
+
+impl Perception for HingeSeenLater {
+    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
+        self.calls += 1;
+        let n = input.points.len();
+        if self.calls == 1 {
+            return Ok(Prediction {
+                flow: vec![[-1.0, 0.0, 0.0]; n],
+                projection: vec![[0.0; 3]; n],
+                kind: Some(ArticulationType::Prismatic),
+            });
+        }
+        let (cx, cy) = (0.75, -0.2);
+        // ω = +z: f = ω × (p − c) = (−(y − cy), x − cx, 0), scaled so the largest is 1.
+        let raw: Vec<[f64; 3]> = input
+            .points
+            .iter()
+            .map(|p| [-(p[1] - cy), p[0] - cx, 0.0])
+            .collect();
+        let max = raw
+            .iter()
+            .map(|f| (f[0] * f[0] + f[1] * f[1]).sqrt())
+            .fold(0.0, f64::max);
+        Ok(Prediction {
+            flow: raw.iter().map(|f| [f[0] / max, f[1] / max, 0.0]).collect(),
+            projection: input
+                .points
+                .iter()
+                .map(|p| [cx - p[0], cy - p[1], 0.0])
+                .collect(),
+            kind: Some(ArticulationType::Prismatic),
+        })
+    }
+    fn name(&self) -> &str {
+        "hinge_seen_later"
+    }
+}
+
+#[test]
+fn when_a_prismatic_pull_stalls_and_the_next_view_shows_a_hinge_expect_a_revolute_plan() {
+    let o = run_with(
+        ControllerConfig::default(),
+        Block::UntilRecovered(1),
+        &mut HingeSeenLater { calls: 0 },
+    );
+    assert_eq!(o.recoveries, 1);
+    // The grasp plan and the first segment are prismatic, although the first segment's view
+    // already shows the hinge; the plans after the stall are revolute, to the end.
+    let first_revolute = o
+        .kinds
+        .iter()
+        .position(|k| *k == Some(ArticulationType::Revolute))
+        .unwrap_or_else(|| panic!("never revised: kinds {:?}", o.kinds));
+    assert!(first_revolute >= 2, "kinds {:?}", o.kinds);
+    assert!(
+        o.kinds[..first_revolute]
+            .iter()
+            .all(|k| *k == Some(ArticulationType::Prismatic)),
+        "kinds {:?}",
+        o.kinds
+    );
+    assert!(
+        o.kinds[first_revolute..]
+            .iter()
+            .all(|k| *k == Some(ArticulationType::Revolute)),
+        "kinds {:?}",
+        o.kinds
+    );
+}
+
+#[test]
+fn when_a_prismatic_pull_works_expect_its_type_kept_whatever_later_views_show() {
+    let o = run_with(
+        ControllerConfig {
+            max_stall_recoveries: 0,
+            ..Default::default()
+        },
+        Block::Never,
+        &mut HingeSeenLater { calls: 0 },
+    );
+    assert_eq!(o.recoveries, 0);
+    assert!(o.kinds.len() > 2, "kinds {:?}", o.kinds);
+    assert!(
+        o.kinds
+            .iter()
+            .all(|k| *k == Some(ArticulationType::Prismatic)),
+        "kinds {:?}",
+        o.kinds
+    );
+    // Revising only after a failure switched off: the stalled pull keeps its type too.
+    let o = run_with(
+        ControllerConfig {
+            revise_prismatic_type_after_failure: false,
+            ..Default::default()
+        },
+        Block::UntilRecovered(1),
+        &mut HingeSeenLater { calls: 0 },
+    );
+    assert_eq!(o.recoveries, 1);
+    assert!(
+        o.kinds
+            .iter()
+            .all(|k| *k == Some(ArticulationType::Prismatic)),
+        "kinds {:?}",
+        o.kinds
+    );
+}
+
+#[test]
+fn when_the_part_holds_the_arm_up_once_expect_a_stop_a_new_observation_and_the_task_finished() {
+    let o = run(ControllerConfig::default(), Block::UntilRecovered(1));
+    assert_eq!(o.status, TickStatus::Done, "phases {:?}", o.phases);
+    assert_eq!(o.recoveries, 1);
+    // Stop, observe again and go on articulating (no release: the grasp still holds).
+    let after_first_articulation: Vec<Phase> = o
+        .phases
+        .iter()
+        .copied()
+        .skip_while(|p| *p != Phase::Articulate)
+        .take(3)
+        .collect();
+    assert_eq!(
+        after_first_articulation,
+        [Phase::Articulate, Phase::Replan, Phase::Articulate],
+        "phases {:?}",
+        o.phases
+    );
+    // The reference yielded to the held arm before the new observation: the commanded joints
+    // are within a few milliradians of the measured ones (they were apart by the whole
+    // stalled motion, > 0.08 m at the tip).
+    let first = *o
+        .observations_after_stall
+        .first()
+        .expect("an observation after the stall");
+    assert!(
+        first < 0.02,
+        "command {first} rad from the arm at the observation"
+    );
+    // Every command passed validation (no fault) and none jumped.
+    assert!(
+        o.largest_command_step_rad < 0.005,
+        "command step {} rad",
+        o.largest_command_step_rad
+    );
+    assert!(o.steps_done > 7, "{} steps", o.steps_done);
+}
+
+#[test]
+fn when_the_part_stays_blocked_expect_no_progress_after_the_last_recovery() {
+    let o = run(
+        ControllerConfig {
+            max_stall_recoveries: 2,
+            ..Default::default()
+        },
+        Block::Forever,
+    );
+    assert!(
+        matches!(o.status, TickStatus::Fault(Reflex::NoProgress { .. })),
+        "status {:?}, phases {:?}",
+        o.status,
+        o.phases
+    );
+    assert_eq!(o.recoveries, 2);
+    // Each recovery observed again and planned a new segment.
+    let replans = o.phases.iter().filter(|p| **p == Phase::Replan).count();
+    assert!(replans >= 3, "phases {:?}", o.phases);
+}
+
+#[test]
+fn when_no_stall_recovery_is_allowed_expect_no_progress_at_the_first_stall() {
+    let o = run(
+        ControllerConfig {
+            max_stall_recoveries: 0,
+            ..Default::default()
+        },
+        Block::UntilRecovered(1),
+    );
+    assert!(
+        matches!(o.status, TickStatus::Fault(Reflex::NoProgress { .. })),
+        "status {:?}",
+        o.status
+    );
+    assert_eq!(o.recoveries, 0);
+}
