@@ -105,12 +105,7 @@ fn when_the_part_slips_out_and_a_regrasp_is_allowed_expect_a_new_grasp_and_the_t
     assert_eq!(o.regrasps, 1);
     assert_eq!(o.grasp_plans, 2, "one grasp plan per grasp");
     // Stop, release, back off, observe, approach, grasp, and on with the articulation.
-    let after_first_articulation: Vec<Phase> = o
-        .phases
-        .iter()
-        .copied()
-        .skip_while(|p| *p != Phase::Articulate)
-        .collect();
+    let after_first_articulation = common::phases_from(&o.phases, Phase::Articulate, usize::MAX);
     assert_eq!(
         &after_first_articulation[..8],
         &[
@@ -199,13 +194,7 @@ fn when_no_back_off_tracks_after_a_lost_grasp_expect_a_new_observation_from_wher
     );
     assert_eq!(o.regrasps, 1);
     assert_eq!(o.grasp_plans, 2, "phases {:?}", o.phases);
-    let after_release: Vec<Phase> = o
-        .phases
-        .iter()
-        .copied()
-        .skip_while(|p| *p != Phase::Release)
-        .take(3)
-        .collect();
+    let after_release = common::phases_from(&o.phases, Phase::Release, 3);
     assert_eq!(
         after_release,
         [Phase::Release, Phase::Observe, Phase::Approach],

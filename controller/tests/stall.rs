@@ -163,6 +163,11 @@ impl Perception for HingeSeenLater {
     }
 }
 
+/// Whether every plan in `kinds` was made with `kind`.
+fn all(kinds: &[Option<ArticulationType>], kind: ArticulationType) -> bool {
+    kinds.iter().all(|k| *k == Some(kind))
+}
+
 #[test]
 fn when_a_prismatic_pull_stalls_and_the_next_view_shows_a_hinge_expect_a_revolute_plan() {
     let o = run_with(
@@ -180,16 +185,12 @@ fn when_a_prismatic_pull_stalls_and_the_next_view_shows_a_hinge_expect_a_revolut
         .unwrap_or_else(|| panic!("never revised: kinds {:?}", o.kinds));
     assert!(first_revolute >= 2, "kinds {:?}", o.kinds);
     assert!(
-        o.kinds[..first_revolute]
-            .iter()
-            .all(|k| *k == Some(ArticulationType::Prismatic)),
+        all(&o.kinds[..first_revolute], ArticulationType::Prismatic),
         "kinds {:?}",
         o.kinds
     );
     assert!(
-        o.kinds[first_revolute..]
-            .iter()
-            .all(|k| *k == Some(ArticulationType::Revolute)),
+        all(&o.kinds[first_revolute..], ArticulationType::Revolute),
         "kinds {:?}",
         o.kinds
     );
@@ -208,9 +209,7 @@ fn when_a_prismatic_pull_works_expect_its_type_kept_whatever_later_views_show() 
     assert_eq!(o.recoveries, 0);
     assert!(o.kinds.len() > 2, "kinds {:?}", o.kinds);
     assert!(
-        o.kinds
-            .iter()
-            .all(|k| *k == Some(ArticulationType::Prismatic)),
+        all(&o.kinds, ArticulationType::Prismatic),
         "kinds {:?}",
         o.kinds
     );
@@ -225,9 +224,7 @@ fn when_a_prismatic_pull_works_expect_its_type_kept_whatever_later_views_show() 
     );
     assert_eq!(o.recoveries, 1);
     assert!(
-        o.kinds
-            .iter()
-            .all(|k| *k == Some(ArticulationType::Prismatic)),
+        all(&o.kinds, ArticulationType::Prismatic),
         "kinds {:?}",
         o.kinds
     );
@@ -239,13 +236,7 @@ fn when_the_part_holds_the_arm_up_once_expect_a_stop_a_new_observation_and_the_t
     assert_eq!(o.status, TickStatus::Done, "phases {:?}", o.phases);
     assert_eq!(o.recoveries, 1);
     // Stop, observe again and go on articulating (no release: the grasp still holds).
-    let after_first_articulation: Vec<Phase> = o
-        .phases
-        .iter()
-        .copied()
-        .skip_while(|p| *p != Phase::Articulate)
-        .take(3)
-        .collect();
+    let after_first_articulation = common::phases_from(&o.phases, Phase::Articulate, 3);
     assert_eq!(
         after_first_articulation,
         [Phase::Articulate, Phase::Replan, Phase::Articulate],

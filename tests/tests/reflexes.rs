@@ -192,7 +192,7 @@ fn when_the_part_joint_is_locked_expect_the_arm_stops_with_bounded_force() {
 #[test]
 fn when_the_part_joint_is_locked_for_a_while_expect_a_stall_recovery_and_the_drawer_opened() {
     // The drawer's articulation starts at about 4.5 s; the lock holds it from 5 s to 8 s.
-    let ep = EpisodeConfig {
+    let locked_for_a_while = || EpisodeConfig {
         faults: FaultInjection {
             lock_part_after_s: Some(5.0),
             lock_part_for_s: Some(3.0),
@@ -200,7 +200,7 @@ fn when_the_part_joint_is_locked_for_a_while_expect_a_stall_recovery_and_the_dra
         },
         ..Default::default()
     };
-    let r = drawer_with(ep, |_| {});
+    let r = drawer_with(locked_for_a_while(), |_| {});
     assert!(r.fault.is_none(), "fault {:?}", r.fault.map(|f| f.detail));
     assert!(
         r.metrics.stall_recoveries >= 1,
@@ -214,19 +214,11 @@ fn when_the_part_joint_is_locked_for_a_while_expect_a_stall_recovery_and_the_dra
         r.metrics.normalized_distance
     );
     // Without stall recovery the same lock is a `no_progress` fault.
-    let ep = EpisodeConfig {
-        faults: FaultInjection {
-            lock_part_after_s: Some(5.0),
-            lock_part_for_s: Some(3.0),
-            ..Default::default()
-        },
-        ..Default::default()
-    };
     let cfg = ControllerConfig {
         max_stall_recoveries: 0,
         ..Default::default()
     };
-    let r = drawer_with_controller(ep, |_| {}, &cfg);
+    let r = drawer_with_controller(locked_for_a_while(), |_| {}, &cfg);
     expect_reflex(&r, "no_progress");
     assert_eq!(r.metrics.stall_recoveries, 0);
 }

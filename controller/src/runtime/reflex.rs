@@ -73,7 +73,8 @@ pub enum Reflex {
         /// Gripper opening per finger [m].
         opening_m: f64,
     },
-    /// The end effector stopped following the plan.
+    /// The end effector stopped following the plan, and no stall recovery is left
+    /// (`ControllerConfig::max_stall_recoveries`).
     NoProgress {
         /// Tracking error [m].
         error_m: f64,

@@ -5,7 +5,7 @@
 
 use flowbot_controller::articulation::ArticulationType;
 use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
-use flowbot_controller::runtime::{Controller, ControllerConfig};
+use flowbot_controller::runtime::{Controller, ControllerConfig, Phase};
 use flowbot_controller::{JointCommand, JointState, RobotDescription};
 use nalgebra::Vector3;
 use rand::Rng;
@@ -93,4 +93,14 @@ pub fn unit(rng: &mut ChaCha8Rng) -> Vector3<f64> {
             return v.normalize();
         }
     }
+}
+
+/// Up to `n` phases of `phases` from the first `from` on (all of them when `n` is `usize::MAX`).
+pub fn phases_from(phases: &[Phase], from: Phase, n: usize) -> Vec<Phase> {
+    phases
+        .iter()
+        .copied()
+        .skip_while(|p| *p != from)
+        .take(n)
+        .collect()
 }
