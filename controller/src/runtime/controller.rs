@@ -469,13 +469,13 @@ impl Controller {
         }
         let dt = 1.0 / self.cfg.rate_hz; // [s]
         let a = (dt / YIELD_TIME_CONSTANT_S).min(1.0);
+        let lim = &self.robot.limits;
         let mut gap_rad: f64 = 0.0;
         for i in 0..DOF {
-            let max_step_rad = 0.5 * self.robot.limits.velocity_rad_s[i] * dt;
+            let max_step_rad = 0.5 * lim.velocity_rad_s[i] * dt;
             let step = a * (state.position_rad[i] - self.ref_q[i]);
             // A joint pushed past its limit (the plant's limits are soft) is followed only up to
             // the limit: the command stays within what validation accepts.
-            let lim = &self.robot.limits;
             self.ref_q[i] = (self.ref_q[i] + step.clamp(-max_step_rad, max_step_rad))
                 .clamp(lim.position_min_rad[i], lim.position_max_rad[i]);
             gap_rad = gap_rad.max((state.position_rad[i] - self.ref_q[i]).abs());
