@@ -1,24 +1,49 @@
-//! At the end of reach the controller creeps on with shorter steps before it releases
-//! (`reach_creep_segments`): a part pushed straight away from the robot until the arm is
+//! At the end of reach the controller creeps on with shorter steps (`reach_creep_segments`),
+//! then grasps the part anew while attempts are left (`regrasp_at_reach_end`), and releases it
+//! at the edge of reach at last: a part pushed straight away from the robot until the arm is
 //! stretched out.
 
 mod common;
 
 use flowbot_controller::perception::PerceptionInput;
-use flowbot_controller::runtime::{ControllerConfig, TickStatus};
+use flowbot_controller::runtime::{ControllerConfig, Phase, TickStatus};
 
-/// Run until the controller finishes (perfect tracking); returns the furthest reference x [m]
-/// while holding the part and the number of articulation segments planned.
+/// What one run did.
+struct Outcome {
+    /// Furthest reference x while holding the part [m].
+    furthest_x: f64,
+    /// Articulation segments planned.
+    segments: usize,
+    /// Grasps made anew.
+    regrasps: usize,
+    /// The phases in the order they came.
+    phases: Vec<Phase>,
+}
+
+/// Run with `creeps` creeping segments and without regrasps at the end of reach.
 fn run(creeps: usize) -> (f64, usize) {
-    let (mut ctrl, mut state) = common::started(ControllerConfig {
+    let o = run_with(ControllerConfig {
         reach_creep_segments: creeps,
+        regrasp_at_reach_end: false,
         ..Default::default()
     });
+    assert_eq!(o.regrasps, 0);
+    (o.furthest_x, o.segments)
+}
+
+/// Run until the controller finishes (perfect tracking; the static panel comes back to where
+/// it started for every new grasp).
+fn run_with(cfg: ControllerConfig) -> Outcome {
+    let (mut ctrl, mut state) = common::started(cfg);
     let (pts, mask) = common::panel_with_handle();
     let mut perception = common::UniformSlide([1.0, 0.0, 0.0]);
     let mut furthest_x = f64::NEG_INFINITY;
-    for _ in 0..200_000 {
+    let mut phases: Vec<Phase> = Vec::new();
+    for _ in 0..400_000 {
         let (cmd, status) = ctrl.tick(&state);
+        if phases.last() != Some(&ctrl.phase()) {
+            phases.push(ctrl.phase());
+        }
         match status {
             TickStatus::Fault(r) => {
                 panic!("fault {r:?}: {:?}", ctrl.fault().map(|f| f.detail.clone()))
@@ -39,8 +64,13 @@ fn run(creeps: usize) -> (f64, usize) {
         }
         common::track_perfectly(&mut state, &cmd);
     }
-    let segments = ctrl.replans.iter().filter(|r| r.estimate.is_some()).count();
-    (furthest_x, segments)
+    assert_eq!(ctrl.phase(), Phase::Done, "the run did not finish");
+    Outcome {
+        furthest_x,
+        segments: ctrl.replans.iter().filter(|r| r.estimate.is_some()).count(),
+        regrasps: ctrl.regrasps_done(),
+        phases,
+    }
 }
 
 #[test]
@@ -64,5 +94,47 @@ fn when_the_next_step_is_out_of_reach_expect_shorter_steps_up_to_the_edge_then_r
     assert!(
         segments_with > segments_without && segments_with <= segments_without + 3,
         "{segments_with} segments with creeping, {segments_without} without"
+    );
+}
+
+#[test]
+fn when_the_edge_of_reach_is_met_with_attempts_left_expect_a_new_grasp_then_release() {
+    assert!(ControllerConfig::default().regrasp_at_reach_end);
+    // A step budget for three grasps' worth of pushing (21 steps each, creeping included).
+    let cfg = ControllerConfig {
+        max_steps: 100,
+        ..Default::default()
+    };
+    let o = run_with(cfg.clone());
+    println!("{} regrasps, phases {:?}", o.regrasps, o.phases);
+    assert_eq!(
+        o.regrasps, cfg.max_regrasps,
+        "every attempt goes to a new grasp at the edge of reach"
+    );
+    // Each new grasp: release, back off, observe, approach, grasp, observe for the first segment.
+    let regrasp = [
+        Phase::Release,
+        Phase::Retreat,
+        Phase::Observe,
+        Phase::Approach,
+        Phase::Grasp,
+        Phase::Replan,
+    ];
+    let starts = o
+        .phases
+        .windows(regrasp.len())
+        .filter(|w| *w == regrasp)
+        .count();
+    assert_eq!(starts, cfg.max_regrasps, "phases {:?}", o.phases);
+    // The last grasp is released at the edge of reach, and the run ends without a fault.
+    assert_eq!(
+        &o.phases[o.phases.len() - 3..],
+        &[Phase::Release, Phase::Retreat, Phase::Done]
+    );
+    let (x_without, _) = run(cfg.reach_creep_segments);
+    assert!(
+        (o.furthest_x - x_without).abs() < cfg.prismatic_step_m,
+        "each grasp pushes to the same edge of reach: {:.4} against {x_without:.4} m",
+        o.furthest_x
     );
 }

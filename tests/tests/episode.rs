@@ -78,3 +78,25 @@ fn when_segments_are_planned_from_the_reference_pose_expect_success_too() {
         assert!(r.replans.len() >= 3, "{part}: {} replans", r.replans.len());
     }
 }
+
+#[test]
+fn when_the_best_grasps_approach_cannot_be_time_scaled_expect_the_next_grasp_and_success() {
+    // trash_can-0003: the grasp scored best first has an approach line whose IK changes branch
+    // (joint 3's jerk 354 > 40 rad/s³ at the slowest time scaling). Before the planner checked
+    // each candidate's approach, the episode ended there with `unreachable`; now the next
+    // candidate is taken.
+    let scene = SceneConfig::for_instance("trash_can-0003").unwrap();
+    let r = run_episode(
+        &scene,
+        &ControllerConfig::default(),
+        &EpisodeConfig::default(),
+    )
+    .unwrap();
+    assert!(r.fault.is_none(), "{:?}", r.fault.map(|f| f.detail));
+    assert!(
+        r.metrics.success,
+        "normalized distance {}",
+        r.metrics.normalized_distance
+    );
+    assert_eq!(r.metrics.limit_violations, 0);
+}

@@ -135,6 +135,11 @@ pub struct ControllerConfig {
     /// the steps done so far (0: every lost grasp is a `grasp_lost` fault, the paper's protocol of
     /// one grasp per episode).
     pub max_regrasps: usize,
+    /// When the next articulation step is out of reach (after any creeping steps), use one of
+    /// the `max_regrasps` attempts to grasp the part anew (release, back off, observe, grasp
+    /// from a new arm configuration) instead of finishing there. Without attempts left, or
+    /// false, the episode finishes at the edge of reach.
+    pub regrasp_at_reach_end: bool,
     /// A part planned as prismatic becomes revolute when a later observation says so (the
     /// classifier, or the flow's rotation check): a closed door can look like a drawer front, and
     /// once it has turned a little its flow shows the hinge. The type never changes the other way.
@@ -212,6 +217,7 @@ impl Default for ControllerConfig {
             grasp_min_opening_m: 0.002,
             grasp_slip_m: 0.003,
             max_regrasps: 2,
+            regrasp_at_reach_end: true,
             revise_prismatic_type: false,
             revise_prismatic_type_after_failure: true,
             max_stall_recoveries: 2,

@@ -14,7 +14,9 @@ use crate::articulation::{
     check_type, infer,
 };
 use crate::ik::{DOF, IkSolver, pose_error};
-use crate::motion::{Track, append_cartesian_path, append_joint_motion, line_path, solve_sample};
+use crate::motion::{
+    MotionError, Track, append_cartesian_path, append_joint_motion, line_path, solve_sample,
+};
 use crate::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
 use crate::planning::{
     ArmModel, GraspCandidate, SAWYER_ARM, SAWYER_GRIPPER, Waypoint, clear_prefix,
@@ -419,6 +421,17 @@ impl Controller {
             _ => self.begin_release(now),
         }
         true
+    }
+
+    /// The held part cannot be moved further from this grasp (the next step is out of reach or
+    /// cannot be time-scaled): grasp it anew if `regrasp_at_reach_end` and attempts are left,
+    /// else release it where it is and finish.
+    fn finish_at_reach_end(&mut self, now: f64) {
+        if self.cfg.regrasp_at_reach_end && self.regrasps_done < self.cfg.max_regrasps {
+            self.regrasps_done += 1;
+            self.regrasp_pending = true;
+        }
+        self.begin_release(now);
     }
 
     /// A stall (the end effector far from its reference for too long): recover it if attempts
@@ -1040,6 +1053,15 @@ impl Controller {
         // keep the combination whose articulation path tracks furthest within the joint limits,
         // then the one with the most joint-limit margin.
         let mut best: Option<GraspChoice> = None;
+        let mut approach_error: Option<MotionError> = None;
+        let mut track_is_best = false;
+        // After a lost grasp the arm holds its reference compliantly: start from the reference,
+        // at rest, so the first position command continues the last one.
+        let (q0, qd0) = if self.regrasp_pending {
+            (self.ref_q, [0.0; DOF])
+        } else {
+            (state.position_rad, state.velocity_rad_s)
+        };
         // A round handle bar can be gripped from any direction around its axis: for revolute
         // parts, whose grasp turns with the part, try a few yaws about the bar so the turn stays
         // within reach (prismatic parts and edges: only the normal approach).
@@ -1117,14 +1139,26 @@ impl Controller {
                     })
                     .fold(f64::INFINITY, f64::min);
                 let score = (steps, margin);
-                if best
+                let better = best
                     .as_ref()
-                    .is_none_or(|b| score.0 > b.0.0 || (score.0 == b.0.0 && score.1 > b.0.1))
-                {
-                    best = Some((score, g, q_pre, q_grasp));
-                }
-                if score.0 >= full {
-                    break 'search;
+                    .is_none_or(|b| score.0 > b.0.0 || (score.0 == b.0.0 && score.1 > b.0.1));
+                // A candidate counts only if its approach can be executed within the joint
+                // limits: an IK branch change along the approach line cannot be time-scaled.
+                if better {
+                    match self.build_approach(&g, &q_pre, &q0, &qd0) {
+                        Ok(()) => {
+                            best = Some((score, g, q_pre, q_grasp));
+                            track_is_best = true;
+                        }
+                        Err(e) => {
+                            approach_error = Some(e);
+                            track_is_best = false;
+                            continue;
+                        }
+                    }
+                    if score.0 >= full {
+                        break 'search;
+                    }
                 }
                 if found.len() >= 4 {
                     break;
@@ -1132,36 +1166,66 @@ impl Controller {
             }
         }
         let Some((_, g, q_pre, _)) = best else {
-            let r = Reflex::Unreachable { stage: 0 };
-            self.fault_now(
-                r,
-                now,
-                "no IK solution for the pre-grasp of either jaw orientation".into(),
-            );
+            let (r, why) = match approach_error {
+                Some(e) => (Reflex::Unreachable { stage: 1 }, e.to_string()),
+                None => (
+                    Reflex::Unreachable { stage: 0 },
+                    "no IK solution for the pre-grasp of either jaw orientation".into(),
+                ),
+            };
+            self.fault_now(r, now, why);
             return Err(r);
         };
-        let (pre_pose, grasp_pose) = self.grasp_poses(&g);
+        // A later candidate's failed build cleared the chosen one's track: build it again.
+        if let Err(e) = (!track_is_best)
+            .then(|| self.build_approach(&g, &q_pre, &q0, &qd0))
+            .transpose()
+        {
+            let r = Reflex::Unreachable { stage: 1 };
+            self.fault_now(r, now, e.to_string());
+            return Err(r);
+        }
+        self.regrasp_pending = false;
+        self.grasp = Some(g);
+        self.replans.push(ReplanRecord {
+            time_s: now,
+            phase: Phase::Observe,
+            estimate: None,
+            kind: Some(kind),
+            grasp: Some(g),
+            masked_points: masked,
+            steps_done: 0,
+            segment_s: self.track.duration_s(),
+        });
+        self.phase = Phase::Approach;
+        self.drive = Drive::Position;
+        self.gripper_m = FINGER_OPEN_M;
+        Ok(())
+    }
+
+    /// Build the approach to grasp `g` into the track: a free joint motion from `q0` (at
+    /// velocity `qd0`) to the pre-grasp solved near `q_pre`, then the straight line to the grasp.
+    fn build_approach(
+        &mut self,
+        g: &GraspCandidate,
+        q_pre: &[f64; DOF],
+        q0: &[f64; DOF],
+        qd0: &[f64; DOF],
+    ) -> Result<(), MotionError> {
+        let (pre_pose, grasp_pose) = self.grasp_poses(g);
         // The approach line's first sample is the pre-grasp solved as tightly as the line's
         // samples are: end the free motion there, or the command jumps by the IK tolerance's
         // worth of joint motion where the two meet (3.4 mrad in one tick seen near a singular
         // pre-grasp).
-        let mut q_pre = q_pre;
+        let mut q_pre = *q_pre;
         let _ = solve_sample(&mut self.ik, &pre_pose, &mut q_pre);
-        // After a lost grasp the arm holds its reference compliantly: start from the reference,
-        // at rest, so the first position command continues the last one.
-        let (q0, qd0) = if self.regrasp_pending {
-            (self.ref_q, [0.0; DOF])
-        } else {
-            (state.position_rad, state.velocity_rad_s)
-        };
-        self.regrasp_pending = false;
         self.track.clear();
         self.restart_track();
         let res = append_joint_motion(
             &mut self.track,
             &self.ik,
-            &q0,
-            &qd0,
+            q0,
+            qd0,
             &[0.0; DOF],
             &q_pre,
             &self.robot.limits,
@@ -1178,26 +1242,10 @@ impl Controller {
                 self.cfg.path_limit_fraction,
             )
         });
-        if let Err(e) = res {
-            let r = Reflex::Unreachable { stage: 1 };
-            self.fault_now(r, now, e.to_string());
-            return Err(r);
+        if res.is_err() {
+            self.track.clear();
         }
-        self.grasp = Some(g);
-        self.replans.push(ReplanRecord {
-            time_s: now,
-            phase: Phase::Observe,
-            estimate: None,
-            kind: Some(kind),
-            grasp: Some(g),
-            masked_points: masked,
-            steps_done: 0,
-            segment_s: self.track.duration_s(),
-        });
-        self.phase = Phase::Approach;
-        self.drive = Drive::Position;
-        self.gripper_m = FINGER_OPEN_M;
-        Ok(())
+        res
     }
 
     /// Rough count of articulation steps whose poses solve in IK from the grasp and keep the
@@ -1620,7 +1668,7 @@ impl Controller {
         }
         if reach < 2 {
             if self.steps_done > 0 {
-                self.begin_release(now);
+                self.finish_at_reach_end(now);
                 return Ok(());
             }
             let r = Reflex::Unreachable { stage: 2 };
@@ -1651,7 +1699,7 @@ impl Controller {
                 Err(e) => {
                     self.track.clear();
                     if self.steps_done > 0 {
-                        self.begin_release(now);
+                        self.finish_at_reach_end(now);
                         return Ok(());
                     }
                     let r = Reflex::Unreachable { stage: 2 };
