@@ -25,11 +25,13 @@ struct Outcome {
 }
 
 /// Run with `max_regrasps` until the controller finishes or faults; the bar slips out `slips`
-/// times (perfect tracking otherwise).
+/// times (perfect tracking otherwise). The slide ends at the edge of reach, where no attempt
+/// is spent (`regrasp_at_reach_end` off): every regrasp counted is a lost grasp's.
 fn run(max_regrasps: usize, slip: Slip, slips: usize) -> Outcome {
     run_with(
         ControllerConfig {
             max_regrasps,
+            regrasp_at_reach_end: false,
             ..Default::default()
         },
         slip,

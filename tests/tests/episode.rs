@@ -100,3 +100,38 @@ fn when_the_best_grasps_approach_cannot_be_time_scaled_expect_the_next_grasp_and
     );
     assert_eq!(r.metrics.limit_violations, 0);
 }
+
+#[test]
+fn when_a_new_grasps_free_motion_would_cross_the_lid_expect_the_detour_and_the_lid_open() {
+    // toilet-0009: the lid meets the edge of reach short of its stop, and the arm grasps it anew
+    // (`regrasp_at_reach_end`). From the back-off pose beside the raised lid, the direct joint
+    // motion to the new pre-grasp swept the gripper through the lid and knocked it back down.
+    let scene = SceneConfig::for_instance("toilet-0009").unwrap();
+    let ep = EpisodeConfig::default();
+    let checked = run_episode(&scene, &ControllerConfig::default(), &ep).unwrap();
+    let unchecked = ControllerConfig {
+        check_free_motion: false,
+        ..Default::default()
+    };
+    let direct = run_episode(&scene, &unchecked, &ep).unwrap();
+    eprintln!(
+        "checked: nd {:.4}, {} regrasps; direct: nd {:.4}, {} regrasps",
+        checked.metrics.normalized_distance,
+        checked.metrics.regrasps,
+        direct.metrics.normalized_distance,
+        direct.metrics.regrasps
+    );
+    assert!(checked.metrics.regrasps >= 1, "no new grasp was made");
+    assert!(
+        checked.metrics.success,
+        "normalized distance {}",
+        checked.metrics.normalized_distance
+    );
+    assert_eq!(checked.metrics.limit_violations, 0);
+    assert!(
+        direct.metrics.normalized_distance > checked.metrics.normalized_distance + 0.1,
+        "without the check the lid ends at {:.4}, with it at {:.4}",
+        direct.metrics.normalized_distance,
+        checked.metrics.normalized_distance
+    );
+}

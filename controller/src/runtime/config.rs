@@ -179,6 +179,11 @@ pub struct ControllerConfig {
     /// the upper arm or forearm would meet the object's points or the part's points carried
     /// along the path (`planning::clearance::SAWYER_ARM`).
     pub check_arm_links: bool,
+    /// Check the free motion to a pre-grasp against the observed points (gripper and arm-link
+    /// spheres every 10 ms); where it would run through them, go by the configuration the arm
+    /// was activated in instead (a new grasp starts where the last one backed off, often
+    /// beside the part).
+    pub check_free_motion: bool,
     /// The part of a candidate's articulation path over which an arm-link contact ends it: a
     /// contact beyond this fraction of the path (a door nearly at its goal touching the forearm)
     /// does not count.
@@ -205,6 +210,7 @@ impl Default for ControllerConfig {
             reach_creep_segments: 3,
             replan_from_measured_pose: true,
             check_arm_links: true,
+            check_free_motion: true,
             arm_check_fraction: 0.7,
             revolute_step_rad: 5f64.to_radians(),
             prismatic_step_m: 0.02,

@@ -168,6 +168,9 @@ pub struct Controller {
     gripper_m: f64,
     phase_start_s: f64,
     start_s: f64,
+    /// Joint configuration at activation: the detour of a free motion that would run through
+    /// the object [rad].
+    home_q: [f64; DOF],
     last_cmd: JointCommand<DOF>,
     ref_q: [f64; DOF],
     ref_qd: [f64; DOF],
@@ -256,6 +259,7 @@ impl Controller {
             gripper_m: FINGER_OPEN_M,
             phase_start_s: 0.0,
             start_s: 0.0,
+            home_q: [0.0; DOF],
             last_cmd: JointCommand::hold([0.0; DOF], FINGER_OPEN_M),
             ref_q: [0.0; DOF],
             ref_qd: [0.0; DOF],
@@ -302,6 +306,7 @@ impl Controller {
         self.last_cmd = JointCommand::hold(state.position_rad, state.gripper_opening_m);
         self.validator.reset(&state.position_rad);
         self.start_s = state.time_s;
+        self.home_q = state.position_rad;
         self.phase_start_s = state.time_s;
         self.track.clear();
         self.restart_track();
@@ -1054,6 +1059,16 @@ impl Controller {
         // then the one with the most joint-limit margin.
         let mut best: Option<GraspChoice> = None;
         let mut approach_error: Option<MotionError> = None;
+        // The observed object, part included, thinned for the free motion's clearance check.
+        let scene: Vec<Vector3<f64>> = {
+            let stride = input.points.len().div_ceil(800).max(1);
+            input
+                .points
+                .iter()
+                .step_by(stride)
+                .map(|p| Vector3::from(*p))
+                .collect()
+        };
         let mut track_is_best = false;
         // After a lost grasp the arm holds its reference compliantly: start from the reference,
         // at rest, so the first position command continues the last one.
@@ -1145,7 +1160,7 @@ impl Controller {
                 // A candidate counts only if its approach can be executed within the joint
                 // limits: an IK branch change along the approach line cannot be time-scaled.
                 if better {
-                    match self.build_approach(&g, &q_pre, &q0, &qd0) {
+                    match self.build_approach(&g, &q_pre, &q0, &qd0, &scene) {
                         Ok(()) => {
                             best = Some((score, g, q_pre, q_grasp));
                             track_is_best = true;
@@ -1178,7 +1193,7 @@ impl Controller {
         };
         // A later candidate's failed build cleared the chosen one's track: build it again.
         if let Err(e) = (!track_is_best)
-            .then(|| self.build_approach(&g, &q_pre, &q0, &qd0))
+            .then(|| self.build_approach(&g, &q_pre, &q0, &qd0, &scene))
             .transpose()
         {
             let r = Reflex::Unreachable { stage: 1 };
@@ -1205,12 +1220,15 @@ impl Controller {
 
     /// Build the approach to grasp `g` into the track: a free joint motion from `q0` (at
     /// velocity `qd0`) to the pre-grasp solved near `q_pre`, then the straight line to the grasp.
+    /// With `check_free_motion`, a free motion that would run through `obstacles` goes by the
+    /// activation configuration instead, if that way is clear.
     fn build_approach(
         &mut self,
         g: &GraspCandidate,
         q_pre: &[f64; DOF],
         q0: &[f64; DOF],
         qd0: &[f64; DOF],
+        obstacles: &[Vector3<f64>],
     ) -> Result<(), MotionError> {
         let (pre_pose, grasp_pose) = self.grasp_poses(g);
         // The approach line's first sample is the pre-grasp solved as tightly as the line's
@@ -1219,19 +1237,20 @@ impl Controller {
         // pre-grasp).
         let mut q_pre = *q_pre;
         let _ = solve_sample(&mut self.ik, &pre_pose, &mut q_pre);
-        self.track.clear();
-        self.restart_track();
-        let res = append_joint_motion(
-            &mut self.track,
-            &self.ik,
-            q0,
-            qd0,
-            &[0.0; DOF],
-            &q_pre,
-            &self.robot.limits,
-            &self.cfg.free_motion,
-        )
-        .and_then(|_| {
+        let home = self.home_q;
+        let away_from_home = q0.iter().zip(&home).any(|(a, b)| (a - b).abs() > 0.05);
+        let mut res = self.build_free_motion(q0, qd0, &[&q_pre]);
+        if res.is_ok()
+            && self.cfg.check_free_motion
+            && away_from_home
+            && self.free_motion_hits(obstacles)
+        {
+            let detour = self.build_free_motion(q0, qd0, &[&home, &q_pre]);
+            if detour.is_err() || self.free_motion_hits(obstacles) {
+                res = self.build_free_motion(q0, qd0, &[&q_pre]);
+            }
+        }
+        let res = res.and_then(|_| {
             append_cartesian_path(
                 &mut self.track,
                 &mut self.ik,
@@ -1246,6 +1265,69 @@ impl Controller {
             self.track.clear();
         }
         res
+    }
+
+    /// Clear the track and fill it with jerk-limited free motions from `q0` (at velocity `qd0`)
+    /// through each of `via` in turn, at rest at each.
+    fn build_free_motion(
+        &mut self,
+        q0: &[f64; DOF],
+        qd0: &[f64; DOF],
+        via: &[&[f64; DOF]],
+    ) -> Result<(), MotionError> {
+        self.track.clear();
+        self.restart_track();
+        let (mut from, mut v) = (*q0, *qd0);
+        for q in via {
+            append_joint_motion(
+                &mut self.track,
+                &self.ik,
+                &from,
+                &v,
+                &[0.0; DOF],
+                q,
+                &self.robot.limits,
+                &self.cfg.free_motion,
+            )?;
+            from = **q;
+            v = [0.0; DOF];
+        }
+        Ok(())
+    }
+
+    /// Whether the free motion in the track, sampled every 10 ms, puts a gripper or arm-link
+    /// sphere around one of `points` after it has first been clear of them (an arm that starts
+    /// beside the part may leave it).
+    fn free_motion_hits(&self, points: &[Vector3<f64>]) -> bool {
+        if points.is_empty() {
+            return false;
+        }
+        let arm = ArmModel::new(&self.robot.chain, &SAWYER_ARM);
+        let mut frames = Vec::new();
+        let mut left_start = false;
+        for q in self.track.q.iter().step_by(10) {
+            let Ok(ee) = self.robot.chain.forward(q) else {
+                return true;
+            };
+            let w = Waypoint {
+                position: ee.translation.vector,
+                rotation: ee.rotation.to_rotation_matrix(),
+            };
+            let gripper = clear_prefix(std::slice::from_ref(&w), &SAWYER_GRIPPER, points) == 0;
+            let links = match &arm {
+                Some(arm) => {
+                    self.robot.chain.body_frames_into(q, &mut frames).is_err()
+                        || arm.hits(&frames, points)
+                }
+                None => false,
+            };
+            let hit = gripper || links;
+            if hit && left_start {
+                return true;
+            }
+            left_start |= !hit;
+        }
+        false
     }
 
     /// Rough count of articulation steps whose poses solve in IK from the grasp and keep the
