@@ -200,6 +200,8 @@ pub struct Controller {
     yield_gap_rad: f64,
     /// Stalls recovered so far.
     stall_recoveries_done: usize,
+    /// This regrasp's observation was already retaken from the activation configuration.
+    viewed_from_home: bool,
     /// Tracking error of the last impedance tick [m].
     last_tracking_error_m: f64,
     /// The plan failed (a stall or a lost grasp) since the type was last checked.
@@ -219,6 +221,9 @@ const YIELD_TIME_CONSTANT_S: f64 = 0.1;
 const YIELD_SETTLE_MAX_S: f64 = 1.0;
 /// Joint gap below which the yielding reference counts as settled [rad].
 const YIELD_SETTLED_RAD: f64 = 0.01;
+/// Fewest part points a regrasp's observation needs before it is retaken from the activation
+/// configuration (the dataset's fewest part points per sample).
+const MIN_REGRASP_VIEW_POINTS: usize = 20;
 
 fn pose_of(w: &Waypoint) -> Isometry3<f64> {
     Isometry3::from_parts(
@@ -280,6 +285,7 @@ impl Controller {
             yield_since_s: None,
             yield_gap_rad: 0.0,
             stall_recoveries_done: 0,
+            viewed_from_home: false,
             last_tracking_error_m: 0.0,
             failed_since_type_check: false,
             replans: Vec::new(),
@@ -910,11 +916,35 @@ impl Controller {
             }
             Pending::Observation => {
                 self.pending = Pending::None;
+                // Backed off from the part for a new grasp, the arm may hide it from the camera
+                // (a phone under the hand): look again from the configuration the arm was
+                // activated in, once per regrasp.
+                let hidden = input.as_ref().is_none_or(|i| {
+                    i.mask.iter().filter(|m| **m).count() < MIN_REGRASP_VIEW_POINTS
+                });
+                if self.phase == Phase::Observe
+                    && self.regrasp_pending
+                    && !self.viewed_from_home
+                    && hidden
+                    && self.look_from_home(now)
+                {
+                    return Ok(());
+                }
                 let Some(input) = input else {
                     let r = Reflex::PerceptionFailed { code: 0 };
                     self.fault_now(r, now, PerceptionError::NoObservation.to_string());
                     return Err(r);
                 };
+                if self.phase == Phase::Replan && input.points.is_empty() {
+                    // The arm holding the part hides all of the object: follow the last estimate
+                    // (as with too few part points, `segment_path`).
+                    let none = Prediction {
+                        flow: Vec::new(),
+                        projection: Vec::new(),
+                        kind: None,
+                    };
+                    return self.plan_segment(state, &input, &none);
+                }
                 let pred = match perception
                     .predict(&input)
                     .and_then(|p| p.check_finite().map(|_| p))
@@ -938,6 +968,21 @@ impl Controller {
                 }
             }
         }
+    }
+
+    /// Move to the activation configuration and observe again from there (true); false when that
+    /// free motion cannot be planned.
+    fn look_from_home(&mut self, now: f64) -> bool {
+        let (q0, home) = (self.ref_q, self.home_q);
+        if self.build_free_motion(&q0, &[0.0; DOF], &[&home]).is_err() {
+            self.track.clear();
+            return false;
+        }
+        self.viewed_from_home = true;
+        self.phase = Phase::Retreat;
+        self.phase_start_s = now;
+        self.drive = Drive::Position;
+        true
     }
 
     /// Pre-grasp and grasp poses of a grasp candidate (the pre-grasp backs off along the approach).
@@ -1201,6 +1246,7 @@ impl Controller {
             return Err(r);
         }
         self.regrasp_pending = false;
+        self.viewed_from_home = false;
         self.grasp = Some(g);
         self.replans.push(ReplanRecord {
             time_s: now,
