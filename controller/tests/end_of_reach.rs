@@ -40,10 +40,7 @@ fn run_with(cfg: ControllerConfig) -> Outcome {
     let mut furthest_x = f64::NEG_INFINITY;
     let mut phases: Vec<Phase> = Vec::new();
     for _ in 0..400_000 {
-        let (cmd, status) = ctrl.tick(&state);
-        if phases.last() != Some(&ctrl.phase()) {
-            phases.push(ctrl.phase());
-        }
+        let (cmd, status, _) = common::tick_recording(&mut ctrl, &state, &mut phases);
         match status {
             TickStatus::Fault(r) => {
                 panic!("fault {r:?}: {:?}", ctrl.fault().map(|f| f.detail.clone()))

@@ -59,12 +59,8 @@ fn run(hide: Hide) -> Outcome {
     let (mut missed, mut backoff_views) = (false, 0);
     let mut status = TickStatus::Running;
     for _ in 0..300_000 {
-        let (cmd, s) = ctrl.tick(&state);
+        let (cmd, s, phase) = common::tick_recording(&mut ctrl, &state, &mut phases);
         status = s;
-        let phase = ctrl.phase();
-        if phases.last() != Some(&phase) {
-            phases.push(phase);
-        }
         match status {
             TickStatus::Fault(_) | TickStatus::Done => break,
             TickStatus::NeedsService => {

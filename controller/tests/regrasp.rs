@@ -48,12 +48,8 @@ fn run_with(cfg: ControllerConfig, slip: Slip, slips: usize) -> Outcome {
     let (mut slips_left, mut slipping, mut articulating_since) = (slips, false, None);
     let mut status = TickStatus::Running;
     for _ in 0..300_000 {
-        let (cmd, s) = ctrl.tick(&state);
+        let (cmd, s, phase) = common::tick_recording(&mut ctrl, &state, &mut phases);
         status = s;
-        let phase = ctrl.phase();
-        if phases.last() != Some(&phase) {
-            phases.push(phase);
-        }
         match status {
             TickStatus::Fault(_) | TickStatus::Done => break,
             TickStatus::NeedsService => {

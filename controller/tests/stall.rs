@@ -53,12 +53,8 @@ fn run_with(cfg: ControllerConfig, block: Block, perception: &mut dyn Perception
     let mut largest_command_step_rad: f64 = 0.0;
     let mut status = TickStatus::Running;
     for _ in 0..300_000 {
-        let (cmd, s) = ctrl.tick(&state);
+        let (cmd, s, phase) = common::tick_recording(&mut ctrl, &state, &mut phases);
         status = s;
-        let phase = ctrl.phase();
-        if phases.last() != Some(&phase) {
-            phases.push(phase);
-        }
         if let Some(prev) = last_cmd_q {
             for (a, b) in prev.iter().zip(&cmd.position_rad) {
                 largest_command_step_rad = largest_command_step_rad.max((a - b).abs());

@@ -35,9 +35,8 @@ fn run_with(part: &str, cfg: &ControllerConfig) -> flowbot_twin::episode::Episod
     r
 }
 
-#[test]
-fn when_flowbot_pp_opens_the_door_with_oracle_perception_expect_success() {
-    let r = run("door");
+/// The episode opened its part, with no limit violation.
+fn assert_opened(r: &flowbot_twin::episode::EpisodeResult) {
     assert!(
         r.metrics.success,
         "normalized distance {}",
@@ -47,14 +46,15 @@ fn when_flowbot_pp_opens_the_door_with_oracle_perception_expect_success() {
 }
 
 #[test]
+fn when_flowbot_pp_opens_the_door_with_oracle_perception_expect_success() {
+    let r = run("door");
+    assert_opened(&r);
+}
+
+#[test]
 fn when_flowbot_pp_opens_the_drawer_with_oracle_perception_expect_success() {
     let r = run("drawer");
-    assert!(
-        r.metrics.success,
-        "normalized distance {}",
-        r.metrics.normalized_distance
-    );
-    assert_eq!(r.metrics.limit_violations, 0);
+    assert_opened(&r);
 }
 
 #[test]
@@ -93,12 +93,7 @@ fn when_the_best_grasps_approach_cannot_be_time_scaled_expect_the_next_grasp_and
     )
     .unwrap();
     assert!(r.fault.is_none(), "{:?}", r.fault.map(|f| f.detail));
-    assert!(
-        r.metrics.success,
-        "normalized distance {}",
-        r.metrics.normalized_distance
-    );
-    assert_eq!(r.metrics.limit_violations, 0);
+    assert_opened(&r);
 }
 
 #[test]
@@ -122,12 +117,7 @@ fn when_a_new_grasps_free_motion_would_cross_the_lid_expect_the_detour_and_the_l
         direct.metrics.regrasps
     );
     assert!(checked.metrics.regrasps >= 1, "no new grasp was made");
-    assert!(
-        checked.metrics.success,
-        "normalized distance {}",
-        checked.metrics.normalized_distance
-    );
-    assert_eq!(checked.metrics.limit_violations, 0);
+    assert_opened(&checked);
     assert!(
         direct.metrics.normalized_distance > checked.metrics.normalized_distance + 0.1,
         "without the check the lid ends at {:.4}, with it at {:.4}",

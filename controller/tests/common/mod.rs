@@ -104,3 +104,22 @@ pub fn phases_from(phases: &[Phase], from: Phase, n: usize) -> Vec<Phase> {
         .take(n)
         .collect()
 }
+
+/// One control tick: the command and status, and the phase after it, appended to `phases` when
+/// it changed.
+pub fn tick_recording(
+    ctrl: &mut Controller,
+    state: &JointState<7>,
+    phases: &mut Vec<Phase>,
+) -> (
+    JointCommand<7>,
+    flowbot_controller::runtime::TickStatus,
+    Phase,
+) {
+    let (cmd, status) = ctrl.tick(state);
+    let phase = ctrl.phase();
+    if phases.last() != Some(&phase) {
+        phases.push(phase);
+    }
+    (cmd, status, phase)
+}
