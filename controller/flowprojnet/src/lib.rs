@@ -12,6 +12,7 @@ pub mod input;
 pub mod loss;
 pub mod metrics;
 pub mod model;
+pub mod model_ensemble;
 pub mod perception;
 pub mod synthetic;
 #[cfg(feature = "train")]

@@ -16,6 +16,7 @@ use crate::config::ModelConfig;
 use crate::inference::CloudPrediction;
 use crate::input::CloudInput;
 use crate::model::FlowProjNet;
+use crate::model_ensemble::{EnsembleError, MAX_MEMBERS, mean_prediction};
 use crate::view_ensemble::{ViewRollError, predict_view_ensemble, validate_rolls};
 use crate::weights::{self, WeightsError};
 
@@ -27,6 +28,9 @@ pub struct FlowProjNetPerception {
     pool: Option<rayon::ThreadPool>,
     name: String,
     view_rolls_rad: Vec<f32>,
+    /// Further networks whose predictions are averaged with the first one's
+    /// ([`crate::model_ensemble`]).
+    members: Vec<(FlowProjNet, ModelConfig)>,
 }
 
 impl std::fmt::Debug for FlowProjNetPerception {
@@ -38,6 +42,7 @@ impl std::fmt::Debug for FlowProjNetPerception {
                 &self.pool.as_ref().map(|p| p.current_num_threads()),
             )
             .field("view_rolls_rad", &self.view_rolls_rad)
+            .field("ensemble_size", &self.ensemble_size())
             .finish()
     }
 }
@@ -52,7 +57,34 @@ impl FlowProjNetPerception {
             pool: None,
             name: "flowprojnet".to_string(),
             view_rolls_rad: vec![0.0],
+            members: Vec::new(),
         }
+    }
+
+    /// Average every prediction with `other`'s network (and its own members): a model ensemble
+    /// ([`crate::model_ensemble`]). The member must take clouds of the same size. Each member
+    /// costs one more forward pass per observation; the view rolls apply to every member.
+    pub fn with_member(mut self, other: FlowProjNetPerception) -> Result<Self, EnsembleError> {
+        let index = self.ensemble_size();
+        if other.cfg.num_points != self.cfg.num_points {
+            return Err(EnsembleError::NumPoints {
+                index,
+                expected: self.cfg.num_points,
+                got: other.cfg.num_points,
+            });
+        }
+        let total = index + other.ensemble_size();
+        if total > MAX_MEMBERS {
+            return Err(EnsembleError::TooMany(total));
+        }
+        self.members.push((other.model, other.cfg));
+        self.members.extend(other.members);
+        Ok(self)
+    }
+
+    /// Networks whose predictions are averaged (1: a single network).
+    pub fn ensemble_size(&self) -> usize {
+        1 + self.members.len()
     }
 
     /// Average every prediction over copies of the cloud rolled about the camera's line of sight
@@ -144,15 +176,29 @@ impl FlowProjNetPerception {
             num_valid: len.min(n),
         };
         let camera = input.camera_position.map(|v| v as f32);
-        let pred: CloudPrediction = predict_view_ensemble(
-            &self.model,
-            &self.cfg,
-            &cloud,
-            camera,
-            &self.view_rolls_rad,
-            &self.device,
-        )
-        .map_err(|e| PerceptionError::Failed(e.to_string()))?;
+        let predict = |model: &FlowProjNet, cfg: &ModelConfig| {
+            predict_view_ensemble(
+                model,
+                cfg,
+                &cloud,
+                camera,
+                &self.view_rolls_rad,
+                &self.device,
+            )
+            .map_err(|e| PerceptionError::Failed(e.to_string()))
+        };
+        let mut pred: CloudPrediction = predict(&self.model, &self.cfg)?;
+        if !self.members.is_empty() {
+            let mut all = vec![pred];
+            for (model, cfg) in &self.members {
+                all.push(predict(model, cfg)?);
+            }
+            pred = mean_prediction(&all).ok_or_else(|| {
+                PerceptionError::Failed(
+                    "ensemble members predicted clouds of different sizes".into(),
+                )
+            })?;
+        }
         let source: Vec<usize> = if len > n {
             nearest_sampled(pts, &sampled)
         } else {

@@ -81,6 +81,10 @@ pub struct EpisodeArgs {
     /// project.
     #[arg(long, value_name = "FILE")]
     pub weights: Option<PathBuf>,
+    /// Learned perception: further FlowProjNet weights (comma separated) whose predictions are
+    /// averaged with those of the main weights (a model ensemble; one forward pass each).
+    #[arg(long, value_delimiter = ',', value_name = "FILE")]
+    pub ensemble_weights: Vec<PathBuf>,
     /// Learned perception: average each prediction over the cloud rolled about the line of sight
     /// by these angles (comma separated) [deg]; 0 alone is one plain prediction.
     #[arg(long, value_delimiter = ',', default_value = "0")]
@@ -94,6 +98,13 @@ impl EpisodeArgs {
             Some(f) => FlowProjNetPerception::load(f)?,
             None => FlowProjNetPerception::embedded()?,
         };
+        let mut p = p;
+        for f in &self.ensemble_weights {
+            let member = FlowProjNetPerception::load(f)?;
+            p = p
+                .with_member(member)
+                .with_context(|| format!("option --ensemble-weights: {}", f.display()))?;
+        }
         let rolls: Vec<f32> = self.view_rolls_deg.iter().map(|d| d.to_radians()).collect();
         let p = p
             .with_view_rolls(&rolls)

@@ -7,13 +7,15 @@ use anyhow::{Context, Result};
 use clap::Args;
 use flowbot_controller::runtime::ControllerConfig;
 use flowbot_flowprojnet::burn::tensor::Device;
-use flowbot_flowprojnet::inference::predict_batch;
+use flowbot_flowprojnet::inference::{CloudPrediction, predict_batch};
 use flowbot_flowprojnet::input::CloudInput;
 use flowbot_flowprojnet::metrics::{
     MetricsSummary, SampleMetrics, markdown_table, sample_metrics, summarise,
 };
+use flowbot_flowprojnet::model_ensemble::mean_prediction;
 use flowbot_flowprojnet::view_ensemble::{predict_view_ensemble, validate_rolls};
 use flowbot_flowprojnet::weights;
+use flowbot_flowprojnet::{FlowProjNet, LabelledCloud, ModelConfig};
 use rayon::prelude::*;
 
 use crate::training::data;
@@ -27,6 +29,10 @@ pub struct MetricsCmd {
     /// Weights file (flowprojnet.safetensors).
     #[arg(long, value_name = "FILE")]
     weights: PathBuf,
+    /// Further weights (comma separated) whose predictions are averaged with those of
+    /// `--weights`, as `eval --ensemble-weights` does.
+    #[arg(long, value_delimiter = ',', value_name = "FILE")]
+    ensemble_weights: Vec<PathBuf>,
     /// Split: val (novel instances of the training categories) or test (held-out categories).
     #[arg(long, default_value = "val", value_parser = ["train", "val", "test"])]
     split: String,
@@ -70,6 +76,20 @@ impl MetricsCmd {
                 cfg.num_points
             );
         }
+        let mut members = Vec::new();
+        for f in &self.ensemble_weights {
+            let (m, c) = weights::load(f, &device)?;
+            if c.num_points != cfg.num_points {
+                anyhow::bail!(
+                    "option --ensemble-weights: {} takes {} points per cloud, {} takes {}",
+                    f.display(),
+                    c.num_points,
+                    self.weights.display(),
+                    cfg.num_points
+                );
+            }
+            members.push((m, c));
+        }
         let split = data::load_split(&self.data, &index, &self.split)?;
         if split.clouds.is_empty() {
             anyhow::bail!("split {} of {} is empty", self.split, self.data.display());
@@ -88,18 +108,32 @@ impl MetricsCmd {
         validate_rolls(&rolls).context("option --view-rolls-deg")?;
         let plain = rolls == [0.0];
         let mut per_sample: Vec<SampleMetrics> = Vec::with_capacity(split.clouds.len());
-        for chunk in split.clouds.chunks(self.batch.max(1)) {
-            let preds = if plain {
+        let predict = |model: &FlowProjNet, cfg: &ModelConfig, chunk: &[LabelledCloud]| {
+            if plain {
                 let inputs: Vec<CloudInput> = chunk.iter().map(|c| c.input.clone()).collect();
-                predict_batch(&model, &cfg, &inputs, &device)?
+                predict_batch(model, cfg, &inputs, &device)
             } else {
                 chunk
                     .iter()
                     .map(|c| {
-                        predict_view_ensemble(&model, &cfg, &c.input, c.camera_m, &rolls, &device)
+                        predict_view_ensemble(model, cfg, &c.input, c.camera_m, &rolls, &device)
                     })
-                    .collect::<Result<Vec<_>, _>>()?
-            };
+                    .collect::<Result<Vec<_>, _>>()
+            }
+        };
+        for chunk in split.clouds.chunks(self.batch.max(1)) {
+            let mut preds = predict(&model, &cfg, chunk)?;
+            if !members.is_empty() {
+                let all = std::iter::once(Ok(preds))
+                    .chain(members.iter().map(|(m, c)| predict(m, c, chunk)))
+                    .collect::<Result<Vec<_>, _>>()?;
+                preds = (0..chunk.len())
+                    .map(|i| {
+                        let one: Vec<CloudPrediction> = all.iter().map(|p| p[i].clone()).collect();
+                        mean_prediction(&one).context("ensemble members disagree in cloud size")
+                    })
+                    .collect::<Result<Vec<_>>>()?;
+            }
             let m: Vec<SampleMetrics> = chunk
                 .par_iter()
                 .zip(preds.par_iter())
@@ -147,6 +181,7 @@ impl MetricsCmd {
             "weights": self.weights.display().to_string(),
             "inference": serde_json::to_value(inference)?,
             "view_rolls_deg": self.view_rolls_deg,
+            "ensemble_weights": self.ensemble_weights,
             "categories": rows.iter().map(|(k, v)| (k.clone(), serde_json::to_value(v).unwrap_or_default())).collect::<serde_json::Map<_, _>>(),
         });
         let jp = out.join(format!("metrics_{}.json", self.split));
