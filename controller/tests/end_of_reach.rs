@@ -135,3 +135,41 @@ fn when_the_edge_of_reach_is_met_with_attempts_left_expect_a_new_grasp_then_rele
         o.furthest_x
     );
 }
+
+#[test]
+fn when_no_back_off_tracks_at_the_edge_of_reach_expect_the_attempt_given_back_and_the_end() {
+    // A back-off of 4 m (2 m and 1 m tried after it) leaves the arm's reach from every grasp:
+    // a new grasp would start beside the released part, so the episode ends there instead.
+    let cfg = ControllerConfig {
+        max_steps: 100,
+        retreat_distance_m: 4.0,
+        ..Default::default()
+    };
+    let o = run_with(cfg.clone());
+    println!("{} regrasps, phases {:?}", o.regrasps, o.phases);
+    assert_eq!(
+        o.regrasps, 0,
+        "the attempt spent at the edge of reach is given back"
+    );
+    assert!(
+        !o.phases.contains(&Phase::Retreat),
+        "a back-off tracked: phases {:?}",
+        o.phases
+    );
+    assert_eq!(
+        o.phases.iter().filter(|p| **p == Phase::Approach).count(),
+        1,
+        "only the first grasp is approached: phases {:?}",
+        o.phases
+    );
+    assert_eq!(
+        &o.phases[o.phases.len() - 2..],
+        &[Phase::Release, Phase::Done]
+    );
+    let (x_without, _) = run(cfg.reach_creep_segments);
+    assert!(
+        (o.furthest_x - x_without).abs() < 1e-9,
+        "the one grasp pushes to the edge of reach: {:.4} against {x_without:.4} m",
+        o.furthest_x
+    );
+}

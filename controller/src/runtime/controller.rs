@@ -189,6 +189,9 @@ pub struct Controller {
     regrasp_pending: bool,
     /// Lost grasps recovered so far.
     regrasps_done: usize,
+    /// The pending regrasp was spent at the edge of reach (the part released where it is, not
+    /// lost).
+    reach_end_regrasp: bool,
     /// Gripper opening measured when the grasp closed [m].
     held_opening_m: f64,
     /// A stall is being recovered: the motion stops smoothly, the held reference yields to the
@@ -280,6 +283,7 @@ impl Controller {
             release_requested: false,
             regrasp_pending: false,
             regrasps_done: 0,
+            reach_end_regrasp: false,
             held_opening_m: 0.0,
             yielding: false,
             yield_since_s: None,
@@ -441,6 +445,7 @@ impl Controller {
         if self.cfg.regrasp_at_reach_end && self.regrasps_done < self.cfg.max_regrasps {
             self.regrasps_done += 1;
             self.regrasp_pending = true;
+            self.reach_end_regrasp = true;
         }
         self.begin_release(now);
     }
@@ -903,8 +908,16 @@ impl Controller {
                     }
                 }
                 self.track.clear();
-                if self.regrasp_pending && !self.release_requested {
-                    // No back-off tracks: observe from here.
+                if self.regrasp_pending && self.reach_end_regrasp && !self.release_requested {
+                    // A new grasp at the edge of reach starts from a back-off only: from beside
+                    // the released part, the free motion to the next pre-grasp can push it back.
+                    // The attempt is given back and the episode ends with the part where it is.
+                    self.regrasps_done -= 1;
+                    self.regrasp_pending = false;
+                    self.reach_end_regrasp = false;
+                    self.phase = Phase::Done;
+                } else if self.regrasp_pending && !self.release_requested {
+                    // No back-off tracks after a lost grasp: observe from here.
                     self.phase = Phase::Observe;
                     self.pending = Pending::Observation;
                     self.phase_start_s = now;
@@ -1246,6 +1259,7 @@ impl Controller {
             return Err(r);
         }
         self.regrasp_pending = false;
+        self.reach_end_regrasp = false;
         self.viewed_from_home = false;
         self.grasp = Some(g);
         self.replans.push(ReplanRecord {
