@@ -1,5 +1,6 @@
 //! The arm can hide the part from the camera. While it holds the part, a replan whose cloud is
-//! empty follows the last estimate. Backed off for a new grasp, an observation with too few
+//! empty, or shows none of the part, follows the last estimate: the last segment's, or the one
+//! from the view the grasp was planned from. Backed off for a new grasp, an observation with too few
 //! part points is taken again from the configuration the arm was activated in.
 
 mod common;
@@ -27,6 +28,8 @@ impl Perception for Refusing {
 enum Hide {
     /// The replan observations from the `n`-th on (0-based) are empty clouds.
     ReplansFrom(usize),
+    /// The replan observations from the `n`-th on show the object with the part's mask cleared.
+    PartFromReplan(usize),
     /// The first observation after the back-off of a regrasp shows the part with its mask
     /// cleared (the arm hides it); the jaws close on nothing at the first grasp.
     AfterTheBackOff,
@@ -37,7 +40,7 @@ struct Outcome {
     phases: Vec<Phase>,
     /// Joint positions at each observation taken in the observe phase [rad].
     observed_at: Vec<[f64; 7]>,
-    /// Articulation segments planned, and those planned from an empty cloud.
+    /// Articulation segments planned, and those planned from an empty cloud or a hidden part.
     segments: usize,
     segments_from_nothing: usize,
     steps_done: usize,
@@ -67,10 +70,12 @@ fn run(hide: Hide) -> Outcome {
                 let observing = phase == Phase::Observe;
                 let replanning = phase == Phase::Replan;
                 let empty = matches!(hide, Hide::ReplansFrom(n) if replanning && replans_seen >= n);
+                let part_hidden =
+                    matches!(hide, Hide::PartFromReplan(n) if replanning && replans_seen >= n);
                 let after_backoff = hide == Hide::AfterTheBackOff && observing && missed;
                 let (p, m): (&[[f64; 3]], &[bool]) = if empty {
                     (&[], &[])
-                } else if after_backoff && backoff_views == 0 {
+                } else if part_hidden || (after_backoff && backoff_views == 0) {
                     (&pts, &hidden_mask)
                 } else {
                     (&pts, &mask)
@@ -91,7 +96,7 @@ fn run(hide: Hide) -> Outcome {
                 let segments_after = ctrl.replans.iter().filter(|r| r.estimate.is_some()).count();
                 if replanning {
                     replans_seen += 1;
-                    if empty && segments_after > segments_before {
+                    if (empty || part_hidden) && segments_after > segments_before {
                         segments_from_nothing += 1;
                     }
                 }
@@ -132,6 +137,24 @@ fn when_the_held_part_is_hidden_at_a_replan_expect_the_last_estimate_followed() 
         o.steps_done, seen.steps_done,
         "the hidden replans go as far as the seen ones"
     );
+}
+
+#[test]
+fn when_the_held_part_is_hidden_from_the_first_replan_expect_the_grasp_views_estimate_followed() {
+    let seen = run(Hide::ReplansFrom(usize::MAX));
+    assert_eq!(seen.status, TickStatus::Done);
+    for hide in [Hide::ReplansFrom(0), Hide::PartFromReplan(0)] {
+        let o = run(hide);
+        assert_eq!(o.status, TickStatus::Done, "phases {:?}", o.phases);
+        assert_eq!(
+            o.segments_from_nothing, o.segments,
+            "every segment is planned without the part in view"
+        );
+        assert_eq!(
+            o.steps_done, seen.steps_done,
+            "the grasp view's estimate goes as far as the seen replans"
+        );
+    }
 }
 
 #[test]

@@ -205,6 +205,9 @@ pub struct Controller {
     stall_recoveries_done: usize,
     /// This regrasp's observation was already retaken from the activation configuration.
     viewed_from_home: bool,
+    /// The estimate inferred from the observation the last grasp was planned from, and when [s]:
+    /// a replan that finds the held part hidden follows it when no segment's estimate is newer.
+    grasp_view_estimate: Option<(f64, ArticulationEstimate)>,
     /// Tracking error of the last impedance tick [m].
     last_tracking_error_m: f64,
     /// The plan failed (a stall or a lost grasp) since the type was last checked.
@@ -290,6 +293,7 @@ impl Controller {
             yield_gap_rad: 0.0,
             stall_recoveries_done: 0,
             viewed_from_home: false,
+            grasp_view_estimate: None,
             last_tracking_error_m: 0.0,
             failed_since_type_check: false,
             replans: Vec::new(),
@@ -1261,6 +1265,7 @@ impl Controller {
         self.regrasp_pending = false;
         self.reach_end_regrasp = false;
         self.viewed_from_home = false;
+        self.grasp_view_estimate = estimate.map(|e| (now, e));
         self.grasp = Some(g);
         self.replans.push(ReplanRecord {
             time_s: now,
@@ -1557,6 +1562,20 @@ impl Controller {
         reached
     }
 
+    /// The newest estimate: the last segment's, or the one from the last grasp's view when that
+    /// came later (a part hidden at the first replan after a grasp).
+    fn last_estimate(&self) -> Option<ArticulationEstimate> {
+        let segment = self
+            .replans
+            .iter()
+            .rev()
+            .find_map(|r| r.estimate.map(|e| (r.time_s, e)));
+        match (segment, self.grasp_view_estimate) {
+            (Some((ts, a)), Some((tg, b))) => Some(if tg > ts { b } else { a }),
+            (s, g) => s.or(g).map(|(_, e)| e),
+        }
+    }
+
     /// The next segment's waypoints planned from `start_pose` (the first one moved to the
     /// reference pose), the estimate they follow (FlowBot++ variants) and the number of steps to
     /// execute.
@@ -1585,14 +1604,8 @@ impl Controller {
                     Ok(e) => e,
                     // The arm holding the part can hide it from the camera: with too few masked
                     // points keep following the last estimate (open loop for this segment).
-                    Err(InferenceError::TooFewPoints { .. })
-                        if self.replans.iter().rev().find_map(|r| r.estimate).is_some() =>
-                    {
-                        self.replans
-                            .iter()
-                            .rev()
-                            .find_map(|r| r.estimate)
-                            .expect("checked")
+                    Err(InferenceError::TooFewPoints { .. }) if self.last_estimate().is_some() => {
+                        self.last_estimate().expect("checked")
                     }
                     Err(e) => {
                         let r = Reflex::PerceptionFailed { code: 2 };
