@@ -18,6 +18,8 @@ struct Outcome {
     regrasps: usize,
     /// The phases in the order they came.
     phases: Vec<Phase>,
+    /// Joint positions at each observation for a grasp [rad].
+    observed_at: Vec<[f64; 7]>,
 }
 
 /// Run with `creeps` creeping segments and without regrasps at the end of reach.
@@ -39,14 +41,18 @@ fn run_with(cfg: ControllerConfig) -> Outcome {
     let mut perception = common::UniformSlide([1.0, 0.0, 0.0]);
     let mut furthest_x = f64::NEG_INFINITY;
     let mut phases: Vec<Phase> = Vec::new();
+    let mut observed_at = Vec::new();
     for _ in 0..400_000 {
-        let (cmd, status, _) = common::tick_recording(&mut ctrl, &state, &mut phases);
+        let (cmd, status, phase) = common::tick_recording(&mut ctrl, &state, &mut phases);
         match status {
             TickStatus::Fault(r) => {
                 panic!("fault {r:?}: {:?}", ctrl.fault().map(|f| f.detail.clone()))
             }
             TickStatus::Done => break,
             TickStatus::NeedsService => {
+                if phase == Phase::Observe {
+                    observed_at.push(state.position_rad);
+                }
                 let input = PerceptionInput {
                     points: &pts,
                     mask: &mask,
@@ -67,6 +73,7 @@ fn run_with(cfg: ControllerConfig) -> Outcome {
         segments: ctrl.replans.iter().filter(|r| r.estimate.is_some()).count(),
         regrasps: ctrl.regrasps_done(),
         phases,
+        observed_at,
     }
 }
 
@@ -137,9 +144,10 @@ fn when_the_edge_of_reach_is_met_with_attempts_left_expect_a_new_grasp_then_rele
 }
 
 #[test]
-fn when_no_back_off_tracks_at_the_edge_of_reach_expect_the_attempt_given_back_and_the_end() {
+fn when_no_back_off_tracks_at_the_edge_of_reach_expect_the_new_grasp_observed_from_the_start() {
     // A back-off of 4 m (2 m and 1 m tried after it) leaves the arm's reach from every grasp:
-    // a new grasp would start beside the released part, so the episode ends there instead.
+    // rather than a free motion from beside the released part, the arm goes back to its
+    // activation configuration and observes there.
     let cfg = ControllerConfig {
         max_steps: 100,
         retreat_distance_m: 4.0,
@@ -147,29 +155,43 @@ fn when_no_back_off_tracks_at_the_edge_of_reach_expect_the_attempt_given_back_an
     };
     let o = run_with(cfg.clone());
     println!("{} regrasps, phases {:?}", o.regrasps, o.phases);
-    assert_eq!(
-        o.regrasps, 0,
-        "the attempt spent at the edge of reach is given back"
-    );
-    assert!(
-        !o.phases.contains(&Phase::Retreat),
-        "a back-off tracked: phases {:?}",
-        o.phases
-    );
-    assert_eq!(
-        o.phases.iter().filter(|p| **p == Phase::Approach).count(),
-        1,
-        "only the first grasp is approached: phases {:?}",
-        o.phases
-    );
+    assert_eq!(o.regrasps, cfg.max_regrasps);
+    let regrasp = [
+        Phase::Release,
+        Phase::Retreat,
+        Phase::Observe,
+        Phase::Approach,
+        Phase::Grasp,
+        Phase::Replan,
+    ];
+    let starts = o
+        .phases
+        .windows(regrasp.len())
+        .filter(|w| *w == regrasp)
+        .count();
+    assert_eq!(starts, cfg.max_regrasps, "phases {:?}", o.phases);
+    // The last release finds no back-off either and ends there.
     assert_eq!(
         &o.phases[o.phases.len() - 2..],
         &[Phase::Release, Phase::Done]
     );
+    assert_eq!(o.observed_at.len(), 1 + cfg.max_regrasps);
+    let start = &o.observed_at[0];
+    for (k, q) in o.observed_at.iter().enumerate().skip(1) {
+        let gap = q
+            .iter()
+            .zip(start)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0_f64, f64::max);
+        assert!(
+            gap < 1e-3,
+            "new grasp {k} was observed {gap:.4} rad from the start configuration"
+        );
+    }
     let (x_without, _) = run(cfg.reach_creep_segments);
     assert!(
-        (o.furthest_x - x_without).abs() < 1e-9,
-        "the one grasp pushes to the edge of reach: {:.4} against {x_without:.4} m",
+        (o.furthest_x - x_without).abs() < cfg.prismatic_step_m,
+        "each grasp pushes to the same edge of reach: {:.4} against {x_without:.4} m",
         o.furthest_x
     );
 }

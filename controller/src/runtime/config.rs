@@ -138,9 +138,9 @@ pub struct ControllerConfig {
     /// When the next articulation step is out of reach (after any creeping steps), use one of
     /// the `max_regrasps` attempts to grasp the part anew (release, back off, observe, grasp
     /// from a new arm configuration) instead of finishing there. Without attempts left, or
-    /// false, the episode finishes at the edge of reach. So does it when no back-off from the
-    /// released part tracks (the attempt is given back): the free motion to a new pre-grasp
-    /// from beside the part could push it back.
+    /// false, the episode finishes at the edge of reach. When no back-off from the released part
+    /// tracks, the arm returns to its activation configuration and observes from there: a free
+    /// motion to the new pre-grasp from beside the part could push it back.
     pub regrasp_at_reach_end: bool,
     /// A part planned as prismatic becomes revolute when a later observation says so (the
     /// classifier, or the flow's rotation check): a closed door can look like a drawer front, and

@@ -912,15 +912,18 @@ impl Controller {
                     }
                 }
                 self.track.clear();
-                if self.regrasp_pending && self.reach_end_regrasp && !self.release_requested {
-                    // A new grasp at the edge of reach starts from a back-off only: from beside
-                    // the released part, the free motion to the next pre-grasp can push it back.
-                    // The attempt is given back and the episode ends with the part where it is.
-                    self.regrasps_done -= 1;
-                    self.regrasp_pending = false;
-                    self.reach_end_regrasp = false;
-                    self.phase = Phase::Done;
-                } else if self.regrasp_pending && !self.release_requested {
+                if self.regrasp_pending
+                    && self.reach_end_regrasp
+                    && !self.release_requested
+                    && !self.viewed_from_home
+                    && self.look_from_home(now)
+                {
+                    // At the edge of reach the released part is where it should stay: rather
+                    // than a free motion to the next pre-grasp from beside it, which can push it
+                    // back, the arm returns to its activation configuration and observes there.
+                    return Ok(());
+                }
+                if self.regrasp_pending && !self.release_requested {
                     // No back-off tracks after a lost grasp: observe from here.
                     self.phase = Phase::Observe;
                     self.pending = Pending::Observation;
