@@ -77,6 +77,34 @@ fn run_with(cfg: ControllerConfig) -> Outcome {
     }
 }
 
+/// Run with `cfg`, expecting every attempt spent on a new grasp at the edge of reach, each one
+/// released, backed off (or taken back to the start), observed, approached and grasped.
+fn run_with_new_grasps(cfg: &ControllerConfig) -> Outcome {
+    let o = run_with(cfg.clone());
+    println!("{} regrasps, phases {:?}", o.regrasps, o.phases);
+    assert_eq!(
+        o.regrasps, cfg.max_regrasps,
+        "every attempt goes to a new grasp at the edge of reach"
+    );
+    assert_eq!(
+        common::occurrences(&o.phases, &common::NEW_GRASP),
+        cfg.max_regrasps,
+        "phases {:?}",
+        o.phases
+    );
+    o
+}
+
+/// Every grasp of `o` pushed the part to the edge of reach of one grasp without new grasps.
+fn assert_same_edge_of_reach(o: &Outcome, cfg: &ControllerConfig) {
+    let (x_without, _) = run(cfg.reach_creep_segments);
+    assert!(
+        (o.furthest_x - x_without).abs() < cfg.prismatic_step_m,
+        "each grasp pushes to the same edge of reach: {:.4} against {x_without:.4} m",
+        o.furthest_x
+    );
+}
+
 #[test]
 fn when_the_next_step_is_out_of_reach_expect_shorter_steps_up_to_the_edge_then_release() {
     let (x_without, segments_without) = run(0);
@@ -109,38 +137,13 @@ fn when_the_edge_of_reach_is_met_with_attempts_left_expect_a_new_grasp_then_rele
         max_steps: 100,
         ..Default::default()
     };
-    let o = run_with(cfg.clone());
-    println!("{} regrasps, phases {:?}", o.regrasps, o.phases);
-    assert_eq!(
-        o.regrasps, cfg.max_regrasps,
-        "every attempt goes to a new grasp at the edge of reach"
-    );
-    // Each new grasp: release, back off, observe, approach, grasp, observe for the first segment.
-    let regrasp = [
-        Phase::Release,
-        Phase::Retreat,
-        Phase::Observe,
-        Phase::Approach,
-        Phase::Grasp,
-        Phase::Replan,
-    ];
-    let starts = o
-        .phases
-        .windows(regrasp.len())
-        .filter(|w| *w == regrasp)
-        .count();
-    assert_eq!(starts, cfg.max_regrasps, "phases {:?}", o.phases);
+    let o = run_with_new_grasps(&cfg);
     // The last grasp is released at the edge of reach, and the run ends without a fault.
     assert_eq!(
         &o.phases[o.phases.len() - 3..],
         &[Phase::Release, Phase::Retreat, Phase::Done]
     );
-    let (x_without, _) = run(cfg.reach_creep_segments);
-    assert!(
-        (o.furthest_x - x_without).abs() < cfg.prismatic_step_m,
-        "each grasp pushes to the same edge of reach: {:.4} against {x_without:.4} m",
-        o.furthest_x
-    );
+    assert_same_edge_of_reach(&o, &cfg);
 }
 
 #[test]
@@ -153,23 +156,7 @@ fn when_no_back_off_tracks_at_the_edge_of_reach_expect_the_new_grasp_observed_fr
         retreat_distance_m: 4.0,
         ..Default::default()
     };
-    let o = run_with(cfg.clone());
-    println!("{} regrasps, phases {:?}", o.regrasps, o.phases);
-    assert_eq!(o.regrasps, cfg.max_regrasps);
-    let regrasp = [
-        Phase::Release,
-        Phase::Retreat,
-        Phase::Observe,
-        Phase::Approach,
-        Phase::Grasp,
-        Phase::Replan,
-    ];
-    let starts = o
-        .phases
-        .windows(regrasp.len())
-        .filter(|w| *w == regrasp)
-        .count();
-    assert_eq!(starts, cfg.max_regrasps, "phases {:?}", o.phases);
+    let o = run_with_new_grasps(&cfg);
     // The last release finds no back-off either and ends there.
     assert_eq!(
         &o.phases[o.phases.len() - 2..],
@@ -178,20 +165,11 @@ fn when_no_back_off_tracks_at_the_edge_of_reach_expect_the_new_grasp_observed_fr
     assert_eq!(o.observed_at.len(), 1 + cfg.max_regrasps);
     let start = &o.observed_at[0];
     for (k, q) in o.observed_at.iter().enumerate().skip(1) {
-        let gap = q
-            .iter()
-            .zip(start)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0_f64, f64::max);
+        let gap = common::max_joint_gap(q, start);
         assert!(
             gap < 1e-3,
             "new grasp {k} was observed {gap:.4} rad from the start configuration"
         );
     }
-    let (x_without, _) = run(cfg.reach_creep_segments);
-    assert!(
-        (o.furthest_x - x_without).abs() < cfg.prismatic_step_m,
-        "each grasp pushes to the same edge of reach: {:.4} against {x_without:.4} m",
-        o.furthest_x
-    );
+    assert_same_edge_of_reach(&o, &cfg);
 }

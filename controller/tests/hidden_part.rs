@@ -182,12 +182,7 @@ fn when_a_regrasps_view_shows_too_few_part_points_expect_a_look_from_the_start_c
         3,
         "observations: the first, hidden, from the start"
     );
-    let gap = |a: &[f64; 7], b: &[f64; 7]| {
-        a.iter()
-            .zip(b)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0_f64, f64::max)
-    };
+    let gap = common::max_joint_gap;
     let (start, hidden, again) = (&o.observed_at[0], &o.observed_at[1], &o.observed_at[2]);
     assert!(
         gap(start, again) < 1e-3,

@@ -104,18 +104,14 @@ fn when_the_part_slips_out_and_a_regrasp_is_allowed_expect_a_new_grasp_and_the_t
     assert_eq!(o.grasp_plans, 2, "one grasp plan per grasp");
     // Stop, release, back off, observe, approach, grasp, and on with the articulation.
     let after_first_articulation = common::phases_from(&o.phases, Phase::Articulate, usize::MAX);
+    let expected: Vec<Phase> = [Phase::Articulate]
+        .into_iter()
+        .chain(common::NEW_GRASP)
+        .chain([Phase::Articulate])
+        .collect();
     assert_eq!(
         &after_first_articulation[..8],
-        &[
-            Phase::Articulate,
-            Phase::Release,
-            Phase::Retreat,
-            Phase::Observe,
-            Phase::Approach,
-            Phase::Grasp,
-            Phase::Replan,
-            Phase::Articulate
-        ],
+        &expected[..],
         "phases {:?}",
         o.phases
     );

@@ -123,3 +123,30 @@ pub fn tick_recording(
     }
     (cmd, status, phase)
 }
+
+/// The phases of one new grasp: release, back off, observe, approach, grasp, and the observation
+/// for its first segment.
+pub const NEW_GRASP: [Phase; 6] = [
+    Phase::Release,
+    Phase::Retreat,
+    Phase::Observe,
+    Phase::Approach,
+    Phase::Grasp,
+    Phase::Replan,
+];
+
+/// How many times the run `pattern` occurs in `phases`.
+pub fn occurrences(phases: &[Phase], pattern: &[Phase]) -> usize {
+    phases
+        .windows(pattern.len())
+        .filter(|w| *w == pattern)
+        .count()
+}
+
+/// Largest difference between two arm configurations over the joints [rad].
+pub fn max_joint_gap(a: &[f64; 7], b: &[f64; 7]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0_f64, f64::max)
+}
