@@ -1596,20 +1596,22 @@ impl Controller {
         let mut out = match self.cfg.policy {
             Policy::FlowbotPp | Policy::ApOnly | Policy::OpenLoop => {
                 let icfg = self.policy_inference();
-                let est = match infer(
+                let inferred = infer(
                     input.points,
                     &pred.flow,
                     &pred.projection,
                     input.mask,
                     kind,
                     &icfg,
-                ) {
+                )
+                // The arm holding the part can hide it from the camera: with too few masked
+                // points keep following the last estimate (open loop for this segment).
+                .or_else(|e| match e {
+                    InferenceError::TooFewPoints { .. } => self.last_estimate().ok_or(e),
+                    e => Err(e),
+                });
+                let est = match inferred {
                     Ok(e) => e,
-                    // The arm holding the part can hide it from the camera: with too few masked
-                    // points keep following the last estimate (open loop for this segment).
-                    Err(InferenceError::TooFewPoints { .. }) if self.last_estimate().is_some() => {
-                        self.last_estimate().expect("checked")
-                    }
                     Err(e) => {
                         let r = Reflex::PerceptionFailed { code: 2 };
                         self.fault_now(r, now, e.to_string());
