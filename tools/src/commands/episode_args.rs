@@ -94,11 +94,10 @@ pub struct EpisodeArgs {
 impl EpisodeArgs {
     /// The learned perception: `--weights`, or the shipped weights.
     pub fn learned(&self) -> Result<SharedFlowProjNet> {
-        let p = match &self.weights {
+        let mut p = match &self.weights {
             Some(f) => FlowProjNetPerception::load(f)?,
             None => FlowProjNetPerception::embedded()?,
         };
-        let mut p = p;
         for f in &self.ensemble_weights {
             let member = FlowProjNetPerception::load(f)?;
             p = p
