@@ -16,11 +16,28 @@ pub struct SetAbstractionConfig {
     pub widths: Vec<usize>,
 }
 
+/// The point each cloud is centred on before the network sees it. Flow and projection are
+/// vectors, so the labels do not depend on it; the network's absolute coordinates (the global
+/// set abstraction and the input skip) do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InputCentre {
+    /// Mean of the cloud's valid points (the shipped weights; weights files written before this
+    /// field existed).
+    #[default]
+    Cloud,
+    /// Mean of the part's valid points (mask on), or of the cloud's when none is masked.
+    Part,
+}
+
 /// The whole FlowProjNet.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelConfig {
     /// Points per cloud the network sees.
     pub num_points: usize,
+    /// What each cloud is centred on.
+    #[serde(default)]
+    pub centre: InputCentre,
     /// Set-abstraction level 1 (from the input points).
     pub sa1: SetAbstractionConfig,
     /// Set-abstraction level 2 (from the level-1 centroids).
@@ -43,6 +60,7 @@ impl Default for ModelConfig {
     fn default() -> Self {
         ModelConfig {
             num_points: 1200,
+            centre: InputCentre::Cloud,
             sa1: SetAbstractionConfig {
                 ratio: 0.2,
                 radius_m: 0.1,
@@ -83,6 +101,7 @@ impl ModelConfig {
     pub fn tiny(num_points: usize) -> Self {
         ModelConfig {
             num_points,
+            centre: InputCentre::Cloud,
             sa1: SetAbstractionConfig {
                 ratio: 0.25,
                 radius_m: 0.3,

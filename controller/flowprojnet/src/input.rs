@@ -5,7 +5,7 @@
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use rayon::prelude::*;
 
-use crate::config::ModelConfig;
+use crate::config::{InputCentre, ModelConfig};
 use crate::geometry::{CloudGeometry, INTERPOLATION_NEIGHBOURS};
 
 /// One cloud as the network takes it: exactly `num_points` world-frame points, the first
@@ -94,7 +94,7 @@ pub struct NetInput {
     pub fp1_index: Tensor<1, Int>,
     /// Matching weights, `[B · n · 3, 1]`.
     pub fp1_weight: Tensor<2>,
-    /// Mean of each cloud's valid points, subtracted from its xyz [m].
+    /// Centre of each cloud (`ModelConfig::centre`), subtracted from its xyz [m].
     pub centres_m: Vec<[f32; 3]>,
 }
 
@@ -120,19 +120,35 @@ pub fn check_cloud(cloud: usize, c: &CloudInput, cfg: &ModelConfig) -> Result<()
     Ok(())
 }
 
-fn centre_of(c: &CloudInput) -> [f32; 3] {
+/// Mean of the valid points, or of the valid part points with [`InputCentre::Part`] when there
+/// are any.
+fn centre_of(c: &CloudInput, centre: InputCentre) -> [f32; 3] {
     let valid = c.num_valid.clamp(1, c.points.len());
-    let mut s = [0f64; 3];
-    for p in &c.points[..valid] {
-        for k in 0..3 {
-            s[k] += p[k] as f64;
+    let mean = |only_part: bool| {
+        let mut s = [0f64; 3];
+        let mut count = 0usize;
+        for (p, &m) in c.points[..valid].iter().zip(&c.mask[..valid]) {
+            if only_part && !m {
+                continue;
+            }
+            for k in 0..3 {
+                s[k] += p[k] as f64;
+            }
+            count += 1;
         }
-    }
-    [
-        (s[0] / valid as f64) as f32,
-        (s[1] / valid as f64) as f32,
-        (s[2] / valid as f64) as f32,
-    ]
+        (count > 0).then(|| {
+            [
+                (s[0] / count as f64) as f32,
+                (s[1] / count as f64) as f32,
+                (s[2] / count as f64) as f32,
+            ]
+        })
+    };
+    let part = match centre {
+        InputCentre::Cloud => None,
+        InputCentre::Part => mean(true),
+    };
+    part.or_else(|| mean(false)).unwrap_or([0.0; 3])
 }
 
 fn index_tensor(v: Vec<i64>, device: &Device) -> Tensor<1, Int> {
@@ -166,7 +182,7 @@ impl NetInput {
         let prepared: Vec<([f32; 3], Vec<[f32; 3]>, CloudGeometry)> = clouds
             .par_iter()
             .map(|c| {
-                let centre = centre_of(c);
+                let centre = centre_of(c, cfg.centre);
                 let pts: Vec<[f32; 3]> = c
                     .points
                     .iter()

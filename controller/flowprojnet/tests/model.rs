@@ -4,7 +4,7 @@ use burn::module::Module;
 use burn::tensor::Device;
 use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput};
 use flowbot_flowprojnet::FlowProjNetPerception;
-use flowbot_flowprojnet::config::ModelConfig;
+use flowbot_flowprojnet::config::{InputCentre, ModelConfig};
 use flowbot_flowprojnet::input::{InputError, NetInput};
 use flowbot_flowprojnet::model::FlowProjNet;
 use flowbot_flowprojnet::synthetic::cabinet;
@@ -131,4 +131,72 @@ fn when_perception_mask_length_differs_expect_error() {
         camera_position: [1.0, 0.0, 1.0],
     };
     assert!(matches!(p.predict(&input), Err(PerceptionError::Failed(_))));
+}
+
+/// Mean of the points whose index `keep` accepts (f64 sums).
+fn mean_of(points: &[[f32; 3]], keep: impl Fn(usize) -> bool) -> [f64; 3] {
+    let mut s = [0f64; 3];
+    let mut n = 0usize;
+    for (_, p) in points.iter().enumerate().filter(|(i, _)| keep(*i)) {
+        for k in 0..3 {
+            s[k] += p[k] as f64;
+        }
+        n += 1;
+    }
+    [s[0] / n as f64, s[1] / n as f64, s[2] / n as f64]
+}
+
+#[test]
+fn when_the_input_is_part_centred_expect_the_part_mean_subtracted() {
+    let device = Device::flex();
+    let mut cfg = ModelConfig::tiny(64);
+    cfg.centre = InputCentre::Part;
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let c = cabinet(&mut rng, 64, false).input;
+    assert!(c.mask.iter().any(|&m| m) && !c.mask.iter().all(|&m| m));
+    let valid = c.num_valid;
+    let part = mean_of(&c.points, |i| i < valid && c.mask[i]);
+    let cloud = mean_of(&c.points, |i| i < valid);
+    let x = NetInput::build(std::slice::from_ref(&c), &cfg, &device).unwrap();
+    for k in 0..3 {
+        assert!((x.centres_m[0][k] as f64 - part[k]).abs() < 1e-5, "{k}");
+    }
+    // The part's mean is not the cloud's, so the choice is visible.
+    let gap = (0..3).map(|k| (part[k] - cloud[k]).powi(2)).sum::<f64>();
+    assert!(gap.sqrt() > 1e-2, "part and cloud means coincide: {gap}");
+    // The network sees the part around the origin: the skip channel's xyz over the part.
+    let skip: Vec<f32> = x.skip0.into_data().to_vec().unwrap();
+    let seen: Vec<[f32; 3]> = skip.chunks(4).map(|r| [r[0], r[1], r[2]]).collect();
+    let centred = mean_of(&seen, |i| i < valid && c.mask[i]);
+    assert!(centred.iter().all(|v| v.abs() < 1e-5), "{centred:?}");
+
+    // With no part point the cloud's mean is used.
+    let mut bare = c.clone();
+    bare.mask.iter_mut().for_each(|m| *m = false);
+    let x = NetInput::build(&[bare], &cfg, &device).unwrap();
+    for k in 0..3 {
+        assert!((x.centres_m[0][k] as f64 - cloud[k]).abs() < 1e-5, "{k}");
+    }
+    // The default centres on the cloud.
+    cfg.centre = InputCentre::Cloud;
+    let x = NetInput::build(&[c], &cfg, &device).unwrap();
+    for k in 0..3 {
+        assert!((x.centres_m[0][k] as f64 - cloud[k]).abs() < 1e-5, "{k}");
+    }
+}
+
+#[test]
+fn when_a_stored_config_has_no_centre_expect_the_cloud_centre() {
+    let mut json = serde_json::to_value(ModelConfig::default()).unwrap();
+    json.as_object_mut().unwrap().remove("centre");
+    let cfg: ModelConfig = serde_json::from_value(json).unwrap();
+    assert_eq!(cfg.centre, InputCentre::Cloud);
+    assert_eq!(cfg, ModelConfig::default());
+    let bad = serde_json::json!({"centre": "elsewhere"});
+    let mut json = serde_json::to_value(ModelConfig::default()).unwrap();
+    json.as_object_mut()
+        .unwrap()
+        .insert("centre".into(), bad["centre"].clone());
+    let err = serde_json::from_value::<ModelConfig>(json).unwrap_err();
+    assert!(err.to_string().contains("elsewhere"), "{err}");
 }
