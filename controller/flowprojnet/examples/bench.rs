@@ -1,7 +1,10 @@
 //! Timing of FlowProjNet: inference per observation with 1 thread and all threads, one training
 //! step, peak memory. Prints figures; asserts nothing.
 //!
-//! `cargo run --release -p flowbot-flowprojnet --features train --example bench -- [BATCH] [STEPS]`
+//! `cargo run --release -p flowbot-flowprojnet --features train --example bench -- [BATCH] [STEPS] [CONFIG]`
+//!
+//! CONFIG: `default` (the shipped network's sizes), `flowbot3d` (FlowBot3D's published sizes,
+//! `ModelConfig::flowbot3d_size`) or a model-configuration JSON file.
 
 use std::time::Instant;
 
@@ -93,7 +96,17 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let batch: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(16);
     let steps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(5);
-    let cfg = ModelConfig::default();
+    let cfg = match args.get(3).map(String::as_str) {
+        None | Some("default") => ModelConfig::default(),
+        Some("flowbot3d") => ModelConfig::flowbot3d_size(),
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .unwrap_or_else(|e| panic!("model configuration {path}: {e}"));
+            serde_json::from_str(&text)
+                .unwrap_or_else(|e| panic!("model configuration {path}: {e}"))
+        }
+    };
+    cfg.validate().expect("model configuration");
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let cloud = cabinet(&mut rng, cfg.num_points, false);
     let params = FlowProjNet::new(&cfg, &Device::flex())

@@ -123,6 +123,35 @@ impl ModelConfig {
         }
     }
 
+    /// The sizes of FlowBot3D's published network (a PointNet++ segmentation network: SA ratios
+    /// 0.2 / 0.25, radii 0.2 / 0.4 m, 64 neighbours, widths up to 1,024), on this project's
+    /// 1,200-point clouds. Used to measure what the default's smaller sizes save
+    /// (`examples/bench.rs`); no shipped weights use it.
+    pub fn flowbot3d_size() -> Self {
+        ModelConfig {
+            num_points: 1200,
+            centre: InputCentre::Cloud,
+            sa1: SetAbstractionConfig {
+                ratio: 0.2,
+                radius_m: 0.2,
+                neighbours: 64,
+                widths: vec![64, 64, 128],
+            },
+            sa2: SetAbstractionConfig {
+                ratio: 0.25,
+                radius_m: 0.4,
+                neighbours: 64,
+                widths: vec![128, 128, 256],
+            },
+            global_widths: vec![256, 512, 1024],
+            fp3_widths: vec![256, 256],
+            fp2_widths: vec![256, 128],
+            fp1_widths: vec![128, 128, 128],
+            head_widths: vec![128],
+            class_widths: vec![64],
+        }
+    }
+
     /// Level-1 centroids per cloud.
     pub fn level1_points(&self) -> usize {
         ((self.num_points as f32 * self.sa1.ratio).round() as usize).max(1)

@@ -200,3 +200,18 @@ fn when_a_stored_config_has_no_centre_expect_the_cloud_centre() {
     let err = serde_json::from_value::<ModelConfig>(json).unwrap_err();
     assert!(err.to_string().contains("elsewhere"), "{err}");
 }
+
+#[test]
+fn when_the_flowbot3d_sizes_are_built_expect_about_its_published_parameter_count() {
+    let cfg = ModelConfig::flowbot3d_size();
+    cfg.validate().unwrap();
+    let model = FlowProjNet::new(&cfg, &Device::flex()).unwrap();
+    let params = model.num_params();
+    println!("FlowBot3D-size FlowProjNet parameters: {params}");
+    // FlowBot3D's network has about 1.4 M parameters; the default is about 6 times smaller.
+    assert!((1_000_000..2_000_000).contains(&params), "{params}");
+    let small = FlowProjNet::new(&ModelConfig::default(), &Device::flex())
+        .unwrap()
+        .num_params();
+    assert!(params > 4 * small, "{params} against {small}");
+}
