@@ -52,9 +52,10 @@ fn stats(mut v: Vec<f64>) -> (f64, f64) {
     (v.iter().sum::<f64>() / v.len() as f64, v[v.len() / 2])
 }
 
-/// (mean wall, median wall, CPU per run) [ms].
+/// (mean wall, median wall, CPU per run) [ms] of an ensemble of `networks` networks (1: one).
 fn time_perception(
     threads: usize,
+    networks: usize,
     cfg: &ModelConfig,
     cloud: &LabelledCloud,
     runs: usize,
@@ -62,9 +63,14 @@ fn time_perception(
     let device = Device::flex();
     device.seed(1);
     let model = FlowProjNet::new(cfg, &device).expect("config");
-    let mut p = FlowProjNetPerception::new(model, cfg.clone())
-        .with_threads(threads)
-        .expect("pool");
+    let mut p = FlowProjNetPerception::new(model, cfg.clone());
+    for _ in 1..networks {
+        let member = FlowProjNet::new(cfg, &device).expect("config");
+        p = p
+            .with_member(FlowProjNetPerception::new(member, cfg.clone()))
+            .expect("member");
+    }
+    let mut p = p.with_threads(threads).expect("pool");
     let pts: Vec<[f64; 3]> = cloud
         .input
         .points
@@ -129,11 +135,14 @@ fn main() {
         t.elapsed().as_secs_f64() * 1e3 / 20.0
     );
 
-    for threads in [1, all] {
-        let (mean, median, cpu) = time_perception(threads, &cfg, &cloud, 100);
-        println!(
-            "inference, {threads} thread(s): wall mean {mean:.2} ms, median {median:.2} ms; CPU {cpu:.2} ms per 1200-point observation"
-        );
+    for networks in [1, 2] {
+        for threads in [1, all] {
+            let (mean, median, cpu) = time_perception(threads, networks, &cfg, &cloud, 100);
+            println!(
+                "inference, {networks} network(s), {threads} thread(s): wall mean {mean:.2} ms, median {median:.2} ms; CPU {cpu:.2} ms per {}-point observation",
+                cfg.num_points
+            );
+        }
     }
 
     rayon::ThreadPoolBuilder::new()
