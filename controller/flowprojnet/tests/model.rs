@@ -165,7 +165,7 @@ fn when_the_input_is_part_centred_expect_the_part_mean_subtracted() {
     let gap = (0..3).map(|k| (part[k] - cloud[k]).powi(2)).sum::<f64>();
     assert!(gap.sqrt() > 1e-2, "part and cloud means coincide: {gap}");
     // The network sees the part around the origin: the skip channel's xyz over the part.
-    let skip: Vec<f32> = x.skip0.into_data().to_vec().unwrap();
+    let skip: Vec<f32> = x.skip0.into_data().try_to_vec::<f32>().unwrap();
     let seen: Vec<[f32; 3]> = skip.chunks(4).map(|r| [r[0], r[1], r[2]]).collect();
     let centred = mean_of(&seen, |i| i < valid && c.mask[i]);
     assert!(centred.iter().all(|v| v.abs() < 1e-5), "{centred:?}");
