@@ -128,28 +128,19 @@ impl ModelConfig {
     /// 1,200-point clouds. Used to measure what the default's smaller sizes save
     /// (`examples/bench.rs`); no shipped weights use it.
     pub fn flowbot3d_size() -> Self {
-        ModelConfig {
-            num_points: 1200,
-            centre: InputCentre::Cloud,
-            sa1: SetAbstractionConfig {
-                ratio: 0.2,
-                radius_m: 0.2,
-                neighbours: 64,
-                widths: vec![64, 64, 128],
-            },
-            sa2: SetAbstractionConfig {
-                ratio: 0.25,
-                radius_m: 0.4,
-                neighbours: 64,
-                widths: vec![128, 128, 256],
-            },
-            global_widths: vec![256, 512, 1024],
-            fp3_widths: vec![256, 256],
-            fp2_widths: vec![256, 128],
-            fp1_widths: vec![128, 128, 128],
-            head_widths: vec![128],
-            class_widths: vec![64],
-        }
+        let mut cfg = Self::default();
+        cfg.sa1.radius_m = 0.2;
+        cfg.sa1.neighbours = 64;
+        cfg.sa1.widths = vec![64, 64, 128];
+        cfg.sa2.radius_m = 0.4;
+        cfg.sa2.neighbours = 64;
+        cfg.sa2.widths = vec![128, 128, 256];
+        cfg.global_widths = vec![256, 512, 1024];
+        cfg.fp3_widths = vec![256, 256];
+        cfg.fp2_widths = vec![256, 128];
+        cfg.fp1_widths = vec![128, 128, 128];
+        cfg.head_widths = vec![128];
+        cfg
     }
 
     /// Level-1 centroids per cloud.
