@@ -17,6 +17,45 @@ pub const TRAIN_PER_CATEGORY: usize = 24;
 pub const TEST_PER_TRAIN_CATEGORY: usize = 8;
 /// Instances per held-out category.
 pub const PER_HELD_OUT_CATEGORY: usize = 20;
+/// Most instances of one training variant ([`VARIANTS`]).
+pub const MAX_VARIANT_INSTANCES: usize = 100;
+
+/// A further shape of a training category, for the training data only: the benchmark's episodes
+/// never use it. Its instances have ids `{category}+{variant}-{index:04}`
+/// (`storage_furniture+flap-0003`), their own seeds, and the training split.
+#[derive(Debug, Clone, Copy)]
+pub struct Variant {
+    /// The training category it belongs to.
+    pub category: Category,
+    /// Its name in ids.
+    pub name: &'static str,
+    /// What differs from the category's benchmark instances.
+    pub description: &'static str,
+    generator: Generator,
+}
+
+impl Variant {
+    /// Id prefix, `{category}+{variant}`.
+    pub fn prefix(&self) -> String {
+        format!("{}+{}", self.category.name(), self.name)
+    }
+}
+
+/// The training variants: motions that the training categories' benchmark instances lack.
+pub const VARIANTS: [Variant; 2] = [
+    Variant {
+        category: Category::StorageFurniture,
+        name: "flap",
+        description: "a flap below the drawers that drops down on a hinge at its bottom edge (bureau and sideboard flaps) instead of the side-hinged door",
+        generator: families::storage_furniture::generate_flap,
+    },
+    Variant {
+        category: Category::Kettle,
+        name: "lift",
+        description: "a stovetop kettle whose lid lifts straight off instead of turning on a hinge",
+        generator: families::kettle::generate_lift,
+    },
+];
 
 /// The 21 categories.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -252,6 +291,14 @@ pub enum BenchmarkError {
         /// Known categories.
         categories: String,
     },
+    /// Unknown training variant.
+    #[error("unknown training variant in '{id}': variants are {variants}")]
+    UnknownVariant {
+        /// The id given.
+        id: String,
+        /// Known variant prefixes.
+        variants: String,
+    },
     /// Index beyond the category's instances.
     #[error("benchmark instance '{id}': category '{category}' has instances 0 … {last}")]
     IndexOutOfRange {
@@ -266,8 +313,13 @@ pub enum BenchmarkError {
 
 /// Seed of instance `index` of `category` (FNV-1a of the category name, mixed with the index).
 pub fn seed_of(category: Category, index: usize) -> u64 {
+    seed_of_prefix(category.name(), index)
+}
+
+/// Seed of instance `index` of an id prefix (FNV-1a of the prefix, mixed with the index).
+fn seed_of_prefix(prefix: &str, index: usize) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in category.name().bytes() {
+    for b in prefix.bytes() {
         h ^= b as u64;
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
@@ -342,10 +394,59 @@ pub fn parse_id(id: &str) -> Result<(Category, usize), BenchmarkError> {
     Ok((category, index))
 }
 
-/// Generate instance `id`.
+/// Parse a benchmark id or a training variant's id (`storage_furniture+flap-0003`) into its
+/// category, variant and index.
+pub fn parse_any_id(
+    id: &str,
+) -> Result<(Category, Option<&'static Variant>, usize), BenchmarkError> {
+    let Some((head, idx)) = id.rsplit_once('-') else {
+        return parse_id(id).map(|(c, i)| (c, None, i));
+    };
+    let Some((cat, var)) = head.split_once('+') else {
+        return parse_id(id).map(|(c, i)| (c, None, i));
+    };
+    let known = || {
+        VARIANTS
+            .iter()
+            .map(|v| v.prefix())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let variant = VARIANTS
+        .iter()
+        .find(|v| v.category.name() == cat && v.name == var)
+        .ok_or_else(|| BenchmarkError::UnknownVariant {
+            id: id.into(),
+            variants: known(),
+        })?;
+    let index: usize = idx.parse().map_err(|_| BenchmarkError::UnknownVariant {
+        id: id.into(),
+        variants: known(),
+    })?;
+    if index >= MAX_VARIANT_INSTANCES {
+        return Err(BenchmarkError::IndexOutOfRange {
+            id: id.into(),
+            category: head.into(),
+            last: MAX_VARIANT_INSTANCES - 1,
+        });
+    }
+    Ok((variant.category, Some(variant), index))
+}
+
+/// The ids of the first `per_variant` instances of every training variant, variant by variant.
+pub fn variant_ids(per_variant: usize) -> Vec<String> {
+    VARIANTS
+        .iter()
+        .flat_map(|v| {
+            (0..per_variant.min(MAX_VARIANT_INSTANCES))
+                .map(move |i| format!("{}-{i:04}", v.prefix()))
+        })
+        .collect()
+}
+
+/// Generate instance `id` (a benchmark id or a training variant's).
 pub fn instance(id: &str) -> Result<Instance, BenchmarkError> {
-    let (category, index) = parse_id(id)?;
-    Ok(generate(category, index, None))
+    instance_placed(id, None)
 }
 
 /// Where to put an instance instead of its category's [`placement`]: the world point for the
@@ -360,8 +461,11 @@ pub struct Placement {
 
 /// Generate instance `id`, placed at `placement` when given.
 pub fn instance_placed(id: &str, placement: Option<Placement>) -> Result<Instance, BenchmarkError> {
-    let (category, index) = parse_id(id)?;
-    Ok(generate(category, index, placement))
+    let (category, variant, index) = parse_any_id(id)?;
+    Ok(match variant {
+        None => generate(category, index, placement),
+        Some(v) => generate_variant(v, index, placement),
+    })
 }
 
 /// The object of instance `id` (the same as `instance(id)?.model`).
@@ -372,8 +476,27 @@ pub fn build(id: &str) -> Result<ObjectModel, BenchmarkError> {
 fn generate(category: Category, index: usize, placed: Option<Placement>) -> Instance {
     let id = format!("{}-{index:04}", category.name());
     let seed = seed_of(category, index);
+    let split = split_of(category, index);
+    generate_with(category, category.generator(), id, seed, split, placed)
+}
+
+fn generate_variant(v: &Variant, index: usize, placed: Option<Placement>) -> Instance {
+    let prefix = v.prefix();
+    let id = format!("{prefix}-{index:04}");
+    let seed = seed_of_prefix(&prefix, index);
+    generate_with(v.category, v.generator, id, seed, Split::Train, placed)
+}
+
+fn generate_with(
+    category: Category,
+    generator: Generator,
+    id: String,
+    seed: u64,
+    split: Split,
+    placed: Option<Placement>,
+) -> Instance {
     let mut rng = Rng::new(seed);
-    let mut g: Generated = (category.generator())(&mut rng);
+    let mut g: Generated = generator(&mut rng);
     // Parts that gravity would move stay where they are left (friction stay hinges, balanced
     // doors): otherwise a lid let go short of vertical falls shut.
     hold_parts(&mut g.root, &g.look);
@@ -416,7 +539,7 @@ fn generate(category: Category, index: usize, placed: Option<Placement>) -> Inst
         entry: ManifestEntry {
             id: id.clone(),
             category,
-            split: split_of(category, index),
+            split,
             seed,
             part: part.name.clone(),
             joint: part.joint.clone(),
@@ -508,6 +631,52 @@ mod tests {
             parse_id("microwave"),
             Err(BenchmarkError::UnknownId { .. })
         ));
+    }
+
+    #[test]
+    fn when_a_variant_id_is_parsed_expect_its_variant_or_a_named_error() {
+        for id in variant_ids(3) {
+            let inst = instance(&id).unwrap();
+            assert_eq!(inst.entry.id, id);
+            assert_eq!(inst.entry.split, Split::Train, "{id}");
+            assert!(inst.entry.category.is_training(), "{id}");
+        }
+        assert_eq!(variant_ids(2).len(), 2 * VARIANTS.len());
+        assert_eq!(variant_ids(0).len(), 0);
+        let e = instance("storage_furniture+hatch-0001").unwrap_err();
+        assert!(matches!(e, BenchmarkError::UnknownVariant { .. }), "{e}");
+        assert!(e.to_string().contains("storage_furniture+flap"), "{e}");
+        assert!(matches!(
+            instance("kettle+lift-0100").unwrap_err(),
+            BenchmarkError::IndexOutOfRange { .. }
+        ));
+        assert!(matches!(
+            instance("kettle+lift-x").unwrap_err(),
+            BenchmarkError::UnknownVariant { .. }
+        ));
+        // The benchmark's own ids do not take a variant.
+        assert!(parse_id("kettle+lift-0001").is_err());
+    }
+
+    #[test]
+    fn when_a_variant_is_generated_expect_its_own_motion_and_seed() {
+        let flap = instance("storage_furniture+flap-0000").unwrap();
+        assert_eq!(flap.entry.motion, Motion::DropDown);
+        assert_eq!(flap.entry.part, "flap");
+        assert_eq!(flap.entry.joint_type, JointType::Revolute);
+        let lift = instance("kettle+lift-0000").unwrap();
+        assert_eq!(lift.entry.motion, Motion::Lift);
+        assert_eq!(lift.entry.joint_type, JointType::Prismatic);
+        assert_ne!(flap.entry.seed, seed_of(Category::StorageFurniture, 0));
+        assert_ne!(lift.entry.seed, seed_of(Category::Kettle, 0));
+        let again = instance("kettle+lift-0000").unwrap();
+        assert_eq!(again.model, lift.model);
+        // The benchmark's instances do not use the variants.
+        assert!(
+            manifest()
+                .iter()
+                .all(|e| e.motion != Motion::Lift || e.category == Category::KitchenPot)
+        );
     }
 
     #[test]

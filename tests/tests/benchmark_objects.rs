@@ -3,11 +3,12 @@
 //! under an applied force, and its part is visible from the default camera.
 //!
 //! `FLOWBOT_OBJECT_CASES` sets the instances per category (default 4; every instance with
-//! `FLOWBOT_OBJECT_CASES=all`).
+//! `FLOWBOT_OBJECT_CASES=all`). Two instances of every training variant (training data only) go
+//! through the same checks.
 
 use flowbot_controller::JointCommand;
 use flowbot_objects::JointType;
-use flowbot_objects::benchmark::{Category, instance};
+use flowbot_objects::benchmark::{Category, instance, variant_ids};
 use flowbot_twin::{SceneConfig, Twin};
 
 fn cases(c: Category) -> Vec<String> {
@@ -58,8 +59,13 @@ fn push(twin: &mut Twin, k: usize, toward_open: bool, seconds: f64) -> f64 {
 #[test]
 fn when_instances_are_generated_expect_them_to_compile_rest_travel_and_be_seen() {
     let mut checked = 0;
-    for c in Category::ALL {
-        for id in cases(c) {
+    let variants = variant_ids(2);
+    for ids in Category::ALL
+        .into_iter()
+        .map(cases)
+        .chain(std::iter::once(variants))
+    {
+        for id in ids {
             let inst = instance(&id).unwrap();
             let mut twin = twin_for(&id);
             let k = twin.target_part();

@@ -254,3 +254,60 @@ fn when_samples_are_drawn_with_the_arm_holding_the_handle_expect_it_to_hide_part
     let e = generate(&dir.0, &plan(1.5), &|_| {}).unwrap_err();
     assert!(e.to_string().contains("hold_probability"), "{e}");
 }
+
+#[test]
+fn when_training_variants_are_added_expect_earlier_shards_kept_and_variant_labels_exact() {
+    use flowbot_twin::dataset::{instance_samples, instance_table_with, plan};
+    // The variants come after the benchmark's 552 instances, in the training split, and the
+    // benchmark's positions do not move.
+    let table = instance_table_with(2);
+    assert_eq!(table.len(), 552 + 4);
+    assert_eq!(table[..552], flowbot_twin::dataset::instance_table()[..]);
+    assert_eq!(table[552].id, "storage_furniture+flap-0000");
+    assert_eq!(table[552].category, "storage_furniture");
+    assert!(table[552..].iter().all(|i| i.split == "train"));
+    assert_eq!(table[554].joint_type, JOINT_PRISMATIC, "{}", table[554].id);
+
+    // A dataset that grows by variant instances keeps its shards; one that shrinks is refused.
+    let a = common::TempDir::new("dataset-variants");
+    generate(&a.0, &settings(2), &|_| {}).unwrap();
+    let before = files(&a.0.join("train"));
+    let mut grown = settings(2);
+    grown.variant_instances = 1;
+    let again = generate(&a.0, &grown, &|_| {}).unwrap();
+    assert!(again.instances.iter().all(|o| o.resumed));
+    assert_eq!(files(&a.0.join("train")), before);
+    assert_eq!(format::read_index(&a.0).unwrap().instances.len(), 552 + 2);
+    let e = generate(&a.0, &settings(2), &|_| {}).unwrap_err();
+    assert!(e.to_string().contains("instance table"), "{e}");
+    let mut too_many = settings(2);
+    too_many.variant_instances = 1000;
+    let e = generate(&a.0, &too_many, &|_| {}).unwrap_err();
+    assert!(e.to_string().contains("variant_instances"), "{e}");
+
+    // The variants' samples carry their own motion: the flap turns, the kettle's lid slides up.
+    let mut s = settings(1);
+    s.samples_per_instance = 2;
+    s.limit_instances = None;
+    s.variant_instances = 1;
+    let planned = plan(&s, &instance_table_with(1));
+    for (id, prismatic) in [
+        ("storage_furniture+flap-0000", false),
+        ("kettle+lift-0000", true),
+    ] {
+        let p = planned.iter().find(|p| p.id == id).unwrap();
+        assert_eq!(p.split, DatasetSplit::Train);
+        let out = instance_samples(p, &s, &|| {}).unwrap();
+        assert!(!out.samples.is_empty(), "{id}: no samples");
+        for x in &out.samples {
+            assert_eq!(x.joint_type == JOINT_PRISMATIC, prismatic, "{id}");
+            x.validate().unwrap();
+            check_labels(x);
+            if prismatic {
+                assert!(x.axis[2] > 0.99, "{id}: lift axis {:?}", x.axis);
+            } else {
+                assert!(x.axis[2].abs() < 0.01, "{id}: flap axis {:?}", x.axis);
+            }
+        }
+    }
+}

@@ -118,6 +118,10 @@ pub struct GeneratorSettings {
     /// from the exact flow, solved in IK) instead of standing at its start pose, as it does in
     /// every replanning observation of the closed loop.
     pub hold_probability: f64,
+    /// Instances of each training variant (`benchmark::VARIANTS`: further shapes of training
+    /// categories that the benchmark's episodes never use) added to the training split, after
+    /// the benchmark's instances in the instance table (0: the benchmark's instances only).
+    pub variant_instances: usize,
 }
 
 impl Default for GeneratorSettings {
@@ -134,6 +138,7 @@ impl Default for GeneratorSettings {
             other_part_probability: 0.5,
             other_part_max_fraction: 0.3,
             hold_probability: 0.5,
+            variant_instances: 0,
         }
     }
 }
@@ -187,6 +192,12 @@ impl GeneratorSettings {
         }
         if !(0.0..=1.0).contains(&self.hold_probability) {
             return bad("hold_probability", "must be within [0, 1]");
+        }
+        if self.variant_instances > benchmark::MAX_VARIANT_INSTANCES {
+            return bad(
+                "variant_instances",
+                &format!("at most {}", benchmark::MAX_VARIANT_INSTANCES),
+            );
         }
         let v = &self.view;
         let ranges = [
@@ -269,8 +280,18 @@ impl PlannedInstance {
 /// Every benchmark instance with its category, dataset split and target joint type, in benchmark
 /// order: the instance table of every index ([`Sample::instance`] indexes it).
 pub fn instance_table() -> Vec<InstanceInfo> {
+    instance_table_with(0)
+}
+
+/// [`instance_table`] followed by the first `variant_instances` instances of every training
+/// variant (training split), variant by variant: the benchmark's instances keep their positions.
+pub fn instance_table_with(variant_instances: usize) -> Vec<InstanceInfo> {
+    let variants = benchmark::variant_ids(variant_instances)
+        .into_iter()
+        .filter_map(|id| benchmark::instance(&id).ok().map(|i| i.entry));
     benchmark::manifest()
         .into_iter()
+        .chain(variants)
         .map(|e| InstanceInfo {
             category: e.category.name().into(),
             split: DatasetSplit::of(e.split).name().into(),
@@ -700,7 +721,7 @@ pub fn generate(
 ) -> Result<GenerationReport, GenerateError> {
     let t0 = Instant::now();
     settings.check()?;
-    let table = instance_table();
+    let table = instance_table_with(settings.variant_instances);
     let planned = plan(settings, &table);
     let io = |path: &Path| {
         let path = path.to_path_buf();
@@ -743,7 +764,8 @@ pub fn generate(
                 content.to_string(),
             );
         }
-        if old.instances != table {
+        // A table that grew at its end (more variant instances) keeps every earlier position.
+        if old.instances.len() > table.len() || old.instances[..] != table[..old.instances.len()] {
             return mismatch(
                 "instance table",
                 format!("{} instances", old.instances.len()),

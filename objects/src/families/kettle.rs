@@ -1,12 +1,24 @@
 //! Kettle: a cylindrical body (150–200 mm diameter, 180–240 mm high) with a carrying handle at the
 //! back and a hinged lid on top.
+//!
+//! The lift-off variant ([`generate_lift`], training data only) is a stovetop kettle whose lid
+//! lifts straight up by its knob bar.
 
-use super::parts::{Dyn, Handle, lid};
+use super::parts::{Dyn, Handle, lid, lift_lid};
 use super::{Generated, Motion, Rng, colours};
 use crate::builder::{Body, Class, Look};
 
 /// Generate one kettle.
 pub fn generate(r: &mut Rng) -> Generated {
+    build(r, false)
+}
+
+/// Generate one stovetop kettle with a lift-off lid (the target).
+pub fn generate_lift(r: &mut Rng) -> Generated {
+    build(r, true)
+}
+
+fn build(r: &mut Rng, lift: bool) -> Generated {
     let rad = r.p("radius_m", 0.075, 0.10);
     let h = r.p("height_m", 0.18, 0.24);
     let lid_d = r.p("lid_size_m", 0.10, 0.13);
@@ -33,21 +45,39 @@ pub fn generate(r: &mut Rng) -> Generated {
         0.012,
         Class::Body,
     );
-    let l = lid(
-        "lid",
-        [lid_d / 2.0, 0.0, h + 0.001],
-        lid_d,
-        lid_d,
-        0.012,
-        0.035,
-        Handle::draw(r, 0.05, 0.07),
-        1.9,
-        r.p("goal_rad", 1.3, 1.5),
-        Dyn {
-            damping: r.u(0.05, 0.2),
-            frictionloss: r.u(0.02, 0.1),
-        },
-    );
+    let (l, motion) = if lift {
+        let l = lift_lid(
+            "lid",
+            [0.0, 0.0, h + 0.001],
+            (lid_d, lid_d),
+            0.012,
+            Handle::draw(r, 0.05, 0.07),
+            0.3,
+            r.p("goal_m", 0.12, 0.18),
+            Dyn {
+                damping: r.u(0.05, 0.2),
+                frictionloss: r.u(0.02, 0.1),
+            },
+        );
+        (l, Motion::Lift)
+    } else {
+        let l = lid(
+            "lid",
+            [lid_d / 2.0, 0.0, h + 0.001],
+            lid_d,
+            lid_d,
+            0.012,
+            0.035,
+            Handle::draw(r, 0.05, 0.07),
+            1.9,
+            r.p("goal_rad", 1.3, 1.5),
+            Dyn {
+                damping: r.u(0.05, 0.2),
+                frictionloss: r.u(0.02, 0.1),
+            },
+        );
+        (l, Motion::Lid)
+    };
     let handle = l.handle;
     root.child(l.body);
     Generated {
@@ -55,7 +85,7 @@ pub fn generate(r: &mut Rng) -> Generated {
         parts: vec![l.decl],
         target: "lid".into(),
         handle,
-        motion: Motion::Lid,
+        motion,
         look: Look {
             density_kg_m3: 800.0,
             front_density_kg_m3: 400.0,

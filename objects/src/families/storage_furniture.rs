@@ -1,13 +1,26 @@
 //! Storage furniture: a cabinet on a plinth with one to three drawers stacked at the top and a
 //! door below (kitchen base units are 850 mm high and 300–900 mm wide; EN 1116 coordinating
 //! sizes) on a 80–150 mm plinth. The target is one of its parts, drawn per instance.
+//!
+//! The flap variant ([`generate_flap`], training data only) has a flap below the drawers that
+//! drops down on a hinge at its bottom edge instead of the side-hinged door (bureau and sideboard
+//! flaps); the flap is its target.
 
-use super::parts::{Dyn, Handle, carcass, drawer, vertical_door};
+use super::parts::{Dyn, Handle, carcass, drawer, dropdown_door, vertical_door};
 use super::{Generated, Motion, Rng, colours};
 use crate::builder::{Body, Class, Look};
 
 /// Generate one piece of storage furniture.
 pub fn generate(r: &mut Rng) -> Generated {
+    build(r, false)
+}
+
+/// Generate one piece of storage furniture with a drop-down flap below its drawers (the target).
+pub fn generate_flap(r: &mut Rng) -> Generated {
+    build(r, true)
+}
+
+fn build(r: &mut Rng, flap: bool) -> Generated {
     let w = r.p("width_m", 0.50, 0.65);
     let d = r.p("depth_m", 0.40, 0.50);
     let h = r.p("height_m", 0.75, 0.90);
@@ -59,23 +72,46 @@ pub fn generate(r: &mut Rng) -> Generated {
     let door_top = z - 0.002;
     let door_bottom = plinth + 0.004;
     let door_h = door_top - door_bottom;
-    let door = vertical_door(
-        "door",
-        [front, -w / 2.0, door_bottom],
-        w - 0.004,
-        door_h,
-        t,
-        (door_h * 0.85).min(door_h - 0.08),
-        Handle::draw(r, 0.12, 0.16),
-        r.p("door_range_rad", 1.6, 1.9),
-        1.57,
-        Dyn::hinge(r),
-    );
-    handles.push(door.handle);
-    motions.push(Motion::VerticalDoor);
-    root.child(door.body);
-    parts.push(door.decl);
-    let k = r.int("target_index", 0, parts.len() - 1);
+    if flap {
+        let f = dropdown_door(
+            "flap",
+            [front, 0.0, door_bottom],
+            w - 0.004,
+            door_h,
+            t,
+            0.05,
+            Handle::draw(r, 0.20, 0.30),
+            r.p("flap_range_rad", 1.55, 1.65),
+            r.p("goal_rad", 1.0, 1.2),
+            Dyn::hinge(r),
+        );
+        handles.push(f.handle);
+        motions.push(Motion::DropDown);
+        root.child(f.body);
+        parts.push(f.decl);
+    } else {
+        let door = vertical_door(
+            "door",
+            [front, -w / 2.0, door_bottom],
+            w - 0.004,
+            door_h,
+            t,
+            (door_h * 0.85).min(door_h - 0.08),
+            Handle::draw(r, 0.12, 0.16),
+            r.p("door_range_rad", 1.6, 1.9),
+            1.57,
+            Dyn::hinge(r),
+        );
+        handles.push(door.handle);
+        motions.push(Motion::VerticalDoor);
+        root.child(door.body);
+        parts.push(door.decl);
+    }
+    let k = if flap {
+        parts.len() - 1
+    } else {
+        r.int("target_index", 0, parts.len() - 1)
+    };
     Generated {
         root,
         target: parts[k].name.clone(),

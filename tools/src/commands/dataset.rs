@@ -44,6 +44,11 @@ pub struct DatasetCmd {
     /// in the closed loop's replanning observations) instead of at its start pose.
     #[arg(long, default_value_t = 0.5)]
     hold_probability: f64,
+    /// Instances of each training variant (further shapes of training categories, never used by
+    /// the benchmark's episodes: a storage-furniture flap, a kettle's lift-off lid) added to the
+    /// training split.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    variant_instances: usize,
 }
 
 impl DatasetCmd {
@@ -66,9 +71,10 @@ impl DatasetCmd {
             threads: self.threads,
             min_part_points: self.min_part_points,
             hold_probability: self.hold_probability,
+            variant_instances: self.variant_instances,
             ..GeneratorSettings::default()
         };
-        let table = flowbot_twin::dataset::instance_table();
+        let table = flowbot_twin::dataset::instance_table_with(settings.variant_instances);
         let planned = flowbot_twin::dataset::plan(&settings, &table).len();
         let bar = ProgressBar::new((planned * settings.samples_per_instance) as u64);
         bar.set_style(
