@@ -130,6 +130,27 @@ fn when_config_file_has_a_bad_value_expect_nonzero_exit_and_message_naming_the_f
 }
 
 #[test]
+fn when_metrics_gets_an_opening_outside_zero_to_one_expect_an_error_naming_the_option() {
+    let dir = tmp("metrics-fraction");
+    let out = flowbot()
+        .args(["metrics", "--data"])
+        .arg(dir.join("no-data"))
+        .args([
+            "--weights",
+            "controller/flowprojnet/weights/flowprojnet.safetensors",
+            "--max-joint-fraction",
+            "1.5",
+        ])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--max-joint-fraction"), "{err}");
+    assert!(err.contains("1.5"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn when_run_executes_one_episode_expect_trace_replans_and_summary() {
     let dir = tmp("run");
     let out = flowbot()

@@ -28,6 +28,9 @@ pub struct SampleMetrics {
     pub type_correct: bool,
     /// Share of the predicted flow a rigid rotation explains (NaN without a twist fit).
     pub rotational_fraction: f64,
+    /// The estimate's inlier fraction: the share of the part's points whose own axis agrees
+    /// with the aggregate (NaN when inference failed).
+    pub inlier_fraction: f64,
     /// True type is revolute.
     pub revolute: bool,
 }
@@ -92,9 +95,11 @@ pub fn sample_metrics(
         fit_flow_twist(&points, &flow, &mask).map_or(f64::NAN, |t| t.rotational_fraction);
     let axis_true = to64(&truth.axis);
     let axis_true_n = norm(&axis_true).max(1e-12);
+    let mut inlier_fraction = f64::NAN;
     let (axis_error_deg, origin_error_m) =
         match infer(&points, &flow, &proj, &mask, kind, inference) {
             Ok(est) => {
+                inlier_fraction = est.inlier_fraction;
                 let a = [est.axis[0], est.axis[1], est.axis[2]];
                 let c = (dot(&a, &axis_true) / (norm(&a).max(1e-12) * axis_true_n))
                     .abs()
@@ -130,6 +135,7 @@ pub fn sample_metrics(
         class_correct: pred.is_prismatic() != revolute,
         type_correct: (kind == ArticulationType::Prismatic) != revolute,
         rotational_fraction,
+        inlier_fraction,
         revolute,
     }
 }

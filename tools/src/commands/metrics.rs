@@ -57,14 +57,25 @@ pub struct MetricsCmd {
     #[arg(long, value_delimiter = ',', default_value = "0")]
     view_rolls_deg: Vec<f32>,
     /// Also write one CSV row per sample: category, instance, true type, flow and projection
-    /// errors, axis and origin errors, classifier and checked type correct, rotational share.
+    /// errors, axis and origin errors, classifier and checked type correct, rotational share,
+    /// the estimate's inlier fraction and the joint's opening.
     #[arg(long, value_name = "FILE")]
     samples_csv: Option<PathBuf>,
+    /// Only the clouds whose target joint is opened by at most this fraction of its range (0
+    /// closed … 1 open): `0.1` measures the views an episode starts from. Writes
+    /// metrics_<split>_closed.{json,md} instead of metrics_<split>.{json,md}.
+    #[arg(long, value_name = "F")]
+    max_joint_fraction: Option<f64>,
 }
 
 impl MetricsCmd {
     /// Run the command.
     pub fn run(self) -> Result<()> {
+        if let Some(f) = self.max_joint_fraction
+            && !(0.0..=1.0).contains(&f)
+        {
+            anyhow::bail!("option --max-joint-fraction: {f} is not within [0, 1]");
+        }
         let device = Device::flex();
         let (model, cfg) = weights::load(&self.weights, &device)?;
         let index = data::index(&self.data)?;
@@ -90,9 +101,18 @@ impl MetricsCmd {
             }
             members.push((m, c));
         }
-        let split = data::load_split(&self.data, &index, &self.split)?;
+        let mut split = data::load_split(&self.data, &index, &self.split)?;
+        if let Some(f) = self.max_joint_fraction {
+            split.keep_fraction_at_most(f as f32);
+        }
         if split.clouds.is_empty() {
-            anyhow::bail!("split {} of {} is empty", self.split, self.data.display());
+            anyhow::bail!(
+                "split {} of {} has no clouds{}",
+                self.split,
+                self.data.display(),
+                self.max_joint_fraction
+                    .map_or(String::new(), |f| format!(" opened by at most {f}"))
+            );
         }
         let mut inference = ControllerConfig::default().inference;
         if let Some(w) = self.twist_axis_weight {
@@ -164,7 +184,13 @@ impl MetricsCmd {
         }
         rows.push(("all".to_string(), summarise(&per_sample)));
         if let Some(path) = &self.samples_csv {
-            write_samples_csv(path, &index, &split.instances, &per_sample)?;
+            write_samples_csv(
+                path,
+                &index,
+                &split.instances,
+                &split.joint_fractions,
+                &per_sample,
+            )?;
         }
         let table = markdown_table(&rows);
         println!("{table}");
@@ -182,12 +208,18 @@ impl MetricsCmd {
             "inference": serde_json::to_value(inference)?,
             "view_rolls_deg": self.view_rolls_deg,
             "ensemble_weights": self.ensemble_weights,
+            "max_joint_fraction": self.max_joint_fraction,
+            "clouds": split.clouds.len(),
             "categories": rows.iter().map(|(k, v)| (k.clone(), serde_json::to_value(v).unwrap_or_default())).collect::<serde_json::Map<_, _>>(),
         });
-        let jp = out.join(format!("metrics_{}.json", self.split));
+        let stem = match self.max_joint_fraction {
+            None => format!("metrics_{}", self.split),
+            Some(_) => format!("metrics_{}_closed", self.split),
+        };
+        let jp = out.join(format!("{stem}.json"));
         std::fs::write(&jp, serde_json::to_vec_pretty(&json)?)
             .with_context(|| format!("writing {}", jp.display()))?;
-        let mp = out.join(format!("metrics_{}.md", self.split));
+        let mp = out.join(format!("{stem}.md"));
         std::fs::write(&mp, &table).with_context(|| format!("writing {}", mp.display()))?;
         eprintln!("wrote {} and {}", jp.display(), mp.display());
         Ok(())
@@ -199,15 +231,16 @@ fn write_samples_csv(
     path: &std::path::Path,
     index: &flowbot_flowprojnet::dataset::DatasetIndex,
     instances: &[u32],
+    joint_fractions: &[f32],
     samples: &[SampleMetrics],
 ) -> Result<()> {
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.5}"));
     let mut text = String::from(
-        "category,instance,revolute,flow_cosine,flow_rmse,projection_error_m,axis_error_deg,origin_error_m,class_correct,type_correct,rotational_fraction\n",
+        "category,instance,revolute,flow_cosine,flow_rmse,projection_error_m,axis_error_deg,origin_error_m,class_correct,type_correct,rotational_fraction,inlier_fraction,joint_fraction\n",
     );
-    for (m, &inst) in samples.iter().zip(instances) {
+    for ((m, &inst), fraction) in samples.iter().zip(instances).zip(joint_fractions) {
         text.push_str(&format!(
-            "{},{},{},{:.5},{:.5},{:.5},{},{},{},{},{:.5}\n",
+            "{},{},{},{:.5},{:.5},{:.5},{},{},{},{},{:.5},{:.4},{:.4}\n",
             data::category(index, inst),
             index
                 .instances
@@ -222,6 +255,8 @@ fn write_samples_csv(
             m.class_correct,
             m.type_correct,
             m.rotational_fraction,
+            m.inlier_fraction,
+            fraction,
         ));
     }
     std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))

@@ -14,6 +14,24 @@ pub struct Split {
     pub clouds: Vec<LabelledCloud>,
     /// Position of each cloud's object in the index's instances.
     pub instances: Vec<u32>,
+    /// Opening of each cloud's target joint: 0 closed … 1 open.
+    pub joint_fractions: Vec<f32>,
+}
+
+impl Split {
+    /// Keep only the clouds whose target joint is opened by at most `max_fraction`.
+    pub fn keep_fraction_at_most(&mut self, max_fraction: f32) {
+        let keep: Vec<bool> = self
+            .joint_fractions
+            .iter()
+            .map(|f| *f <= max_fraction)
+            .collect();
+        let mut k = keep.iter();
+        self.clouds.retain(|_| *k.next().unwrap_or(&false));
+        let mut k = keep.iter();
+        self.instances.retain(|_| *k.next().unwrap_or(&false));
+        self.joint_fractions.retain(|f| *f <= max_fraction);
+    }
 }
 
 /// Read `dir/index.json`.
@@ -33,13 +51,19 @@ pub fn load_split(dir: &Path, index: &DatasetIndex, split: &str) -> Result<Split
         .collect::<Result<_>>()?;
     let mut clouds = Vec::new();
     let mut instances = Vec::new();
+    let mut joint_fractions = Vec::new();
     for samples in loaded {
         for s in &samples {
             clouds.push(LabelledCloud::from(s));
             instances.push(s.instance);
+            joint_fractions.push(s.joint_fraction);
         }
     }
-    Ok(Split { clouds, instances })
+    Ok(Split {
+        clouds,
+        instances,
+        joint_fractions,
+    })
 }
 
 /// Category of an instance position ("unknown" when out of range).
@@ -89,5 +113,45 @@ pub fn summary(index: &DatasetIndex) -> IndexSummary {
         instances,
         samples,
         categories,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use flowbot_flowprojnet::input::CloudInput;
+
+    fn cloud(x: f32) -> LabelledCloud {
+        LabelledCloud {
+            input: CloudInput {
+                points: vec![[x, 0.0, 0.0]],
+                mask: vec![true],
+                num_valid: 1,
+            },
+            flow: vec![[0.0, 0.0, 1.0]],
+            projection: vec![[0.0; 3]],
+            joint_type: 0,
+            axis: [0.0, 1.0, 0.0],
+            origin_m: [0.0; 3],
+            camera_m: [2.0, 0.0, 1.0],
+        }
+    }
+
+    #[test]
+    fn when_clouds_are_kept_by_opening_expect_clouds_instances_and_fractions_to_stay_aligned() {
+        let fractions = [0.0, 0.5, 0.1, 0.9, 0.05];
+        let mut split = Split {
+            clouds: (0..5).map(|i| cloud(i as f32)).collect(),
+            instances: vec![10, 11, 12, 13, 14],
+            joint_fractions: fractions.to_vec(),
+        };
+        split.keep_fraction_at_most(0.1);
+        assert_eq!(split.instances, [10, 12, 14]);
+        assert_eq!(split.joint_fractions, [0.0, 0.1, 0.05]);
+        let xs: Vec<f32> = split.clouds.iter().map(|c| c.input.points[0][0]).collect();
+        assert_eq!(xs, [0.0, 2.0, 4.0]);
+        split.keep_fraction_at_most(0.0);
+        assert_eq!(split.instances, [10]);
+        assert_eq!(split.clouds.len(), 1);
     }
 }
