@@ -159,6 +159,90 @@ impl Perception for HingeSeenLater {
     }
 }
 
+/// The classifier says revolute with a hinge flow at the first two observations (the grasp's and
+/// the one before the first segment; about a vertical hinge at x = 0.75, y = −0.2, as
+/// [`HingeSeenLater`] later); every later observation says prismatic with a uniform pull along −x.
+struct SlideSeenLater {
+    calls: usize,
+}
+
+impl Perception for SlideSeenLater {
+    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
+        self.calls += 1;
+        let n = input.points.len();
+        if self.calls > 2 {
+            return Ok(Prediction {
+                flow: vec![[-1.0, 0.0, 0.0]; n],
+                projection: vec![[0.0; 3]; n],
+                kind: Some(ArticulationType::Prismatic),
+            });
+        }
+        let mut hinge = HingeSeenLater { calls: 1 };
+        let mut p = hinge.predict(input)?;
+        p.kind = Some(ArticulationType::Revolute);
+        Ok(p)
+    }
+    fn name(&self) -> &str {
+        "slide_seen_later"
+    }
+}
+
+#[test]
+fn when_a_revolute_plan_stalls_and_the_next_view_shows_a_slide_expect_a_prismatic_plan_only_if_enabled()
+ {
+    let revising = ControllerConfig {
+        revise_revolute_type_after_failure: true,
+        ..Default::default()
+    };
+    let o = run_with(
+        revising.clone(),
+        Block::UntilRecovered(1),
+        &mut SlideSeenLater { calls: 0 },
+    );
+    assert_eq!(
+        o.recoveries, 1,
+        "status {:?}, kinds {:?}, phases {:?}",
+        o.status, o.kinds, o.phases
+    );
+    assert_eq!(
+        o.kinds[0],
+        Some(ArticulationType::Revolute),
+        "kinds {:?}",
+        o.kinds
+    );
+    let first_prismatic = o
+        .kinds
+        .iter()
+        .position(|k| *k == Some(ArticulationType::Prismatic))
+        .unwrap_or_else(|| panic!("never revised: kinds {:?}", o.kinds));
+    assert!(
+        all(&o.kinds[first_prismatic..], ArticulationType::Prismatic),
+        "kinds {:?}",
+        o.kinds
+    );
+    // Without a failure the revolute type stays, whatever later views show.
+    let o = run_with(revising, Block::Never, &mut SlideSeenLater { calls: 0 });
+    assert_eq!(o.recoveries, 0);
+    assert!(o.kinds.len() > 1, "kinds {:?}", o.kinds);
+    assert!(
+        all(&o.kinds, ArticulationType::Revolute),
+        "kinds {:?}",
+        o.kinds
+    );
+    // Off (the default): the stalled arc keeps its type.
+    let o = run_with(
+        ControllerConfig::default(),
+        Block::UntilRecovered(1),
+        &mut SlideSeenLater { calls: 0 },
+    );
+    assert_eq!(o.recoveries, 1);
+    assert!(
+        all(&o.kinds, ArticulationType::Revolute),
+        "kinds {:?}",
+        o.kinds
+    );
+}
+
 /// Whether every plan in `kinds` was made with `kind`.
 fn all(kinds: &[Option<ArticulationType>], kind: ArticulationType) -> bool {
     kinds.iter().all(|k| *k == Some(kind))

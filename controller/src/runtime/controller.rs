@@ -1030,25 +1030,35 @@ impl Controller {
     /// The joint type, fixed at the first observation: the perception's, checked against the
     /// flow's rotational share ([`check_type`]). A prismatic type may later become revolute
     /// (`revise_prismatic_type`, or `revise_prismatic_type_after_failure` at the first
-    /// observation after a stall or a lost grasp while pulling).
+    /// observation after a stall or a lost grasp while pulling), and with
+    /// `revise_revolute_type_after_failure` a revolute type prismatic at the first observation
+    /// after such a failure.
     fn kind_of(&mut self, input: &PerceptionInput<'_>, pred: &Prediction) -> ArticulationType {
-        // Once fixed, the type changes only from prismatic to revolute, and only when revising:
-        // always, or after the prismatic plan failed.
+        // Once fixed, the type changes from prismatic to revolute when revising (always, or
+        // after the prismatic plan failed), and from revolute to prismatic only after the
+        // revolute plan failed and only when that option is on.
         let failed = std::mem::take(&mut self.failed_since_type_check);
         let open = match self.kind {
             None => true,
-            Some(k) => {
-                k == ArticulationType::Prismatic
-                    && (self.cfg.revise_prismatic_type
-                        || (self.cfg.revise_prismatic_type_after_failure && failed))
+            Some(ArticulationType::Prismatic) => {
+                self.cfg.revise_prismatic_type
+                    || (self.cfg.revise_prismatic_type_after_failure && failed)
+            }
+            Some(ArticulationType::Revolute) => {
+                self.cfg.revise_revolute_type_after_failure && failed
             }
         };
         if open {
             let checked = pred
                 .kind
                 .map(|k| check_type(input.points, &pred.flow, input.mask, k, &self.cfg.inference));
-            if self.kind.is_none() || checked == Some(ArticulationType::Revolute) {
-                self.kind = checked.or(self.kind);
+            match (self.kind, checked) {
+                (None, c) => self.kind = c,
+                (Some(ArticulationType::Prismatic), Some(ArticulationType::Revolute))
+                | (Some(ArticulationType::Revolute), Some(ArticulationType::Prismatic)) => {
+                    self.kind = checked
+                }
+                _ => {}
             }
         }
         self.kind.unwrap_or(ArticulationType::Revolute)
