@@ -45,37 +45,24 @@ fn build(r: &mut Rng, lift: bool) -> Generated {
         0.012,
         Class::Body,
     );
+    // Draw order as the hinged lid has always drawn: handle, goal, damping, friction.
+    let grip = Handle::draw(r, 0.05, 0.07);
+    let goal = if lift {
+        r.p("goal_m", 0.12, 0.18)
+    } else {
+        r.p("goal_rad", 1.3, 1.5)
+    };
+    let d = Dyn {
+        damping: r.u(0.05, 0.2),
+        frictionloss: r.u(0.02, 0.1),
+    };
     let (l, motion) = if lift {
-        let l = lift_lid(
-            "lid",
-            [0.0, 0.0, h + 0.001],
-            (lid_d, lid_d),
-            0.012,
-            Handle::draw(r, 0.05, 0.07),
-            0.3,
-            r.p("goal_m", 0.12, 0.18),
-            Dyn {
-                damping: r.u(0.05, 0.2),
-                frictionloss: r.u(0.02, 0.1),
-            },
-        );
+        let top = [0.0, 0.0, h + 0.001];
+        let l = lift_lid("lid", top, (lid_d, lid_d), 0.012, grip, 0.3, goal, d);
         (l, Motion::Lift)
     } else {
-        let l = lid(
-            "lid",
-            [lid_d / 2.0, 0.0, h + 0.001],
-            lid_d,
-            lid_d,
-            0.012,
-            0.035,
-            Handle::draw(r, 0.05, 0.07),
-            1.9,
-            r.p("goal_rad", 1.3, 1.5),
-            Dyn {
-                damping: r.u(0.05, 0.2),
-                frictionloss: r.u(0.02, 0.1),
-            },
-        );
+        let hinge = [lid_d / 2.0, 0.0, h + 0.001];
+        let l = lid("lid", hinge, lid_d, lid_d, 0.012, 0.035, grip, 1.9, goal, d);
         (l, Motion::Lid)
     };
     let handle = l.handle;
