@@ -29,8 +29,6 @@ pub struct Variant {
     pub category: Category,
     /// Its name in ids.
     pub name: &'static str,
-    /// What differs from the category's benchmark instances.
-    pub description: &'static str,
     generator: Generator,
 }
 
@@ -46,13 +44,11 @@ pub const VARIANTS: [Variant; 2] = [
     Variant {
         category: Category::StorageFurniture,
         name: "flap",
-        description: "a flap below the drawers that drops down on a hinge at its bottom edge (bureau and sideboard flaps) instead of the side-hinged door",
         generator: families::storage_furniture::generate_flap,
     },
     Variant {
         category: Category::Kettle,
         name: "lift",
-        description: "a stovetop kettle whose lid lifts straight off instead of turning on a hinge",
         generator: families::kettle::generate_lift,
     },
 ];
@@ -440,6 +436,18 @@ pub fn variant_ids(per_variant: usize) -> Vec<String> {
         .flat_map(|v| {
             (0..per_variant.min(MAX_VARIANT_INSTANCES))
                 .map(move |i| format!("{}-{i:04}", v.prefix()))
+        })
+        .collect()
+}
+
+/// The manifest lines of the first `per_variant` instances of every training variant, in
+/// [`variant_ids`] order.
+pub fn variant_manifest(per_variant: usize) -> Vec<ManifestEntry> {
+    VARIANTS
+        .iter()
+        .flat_map(|v| {
+            (0..per_variant.min(MAX_VARIANT_INSTANCES))
+                .map(move |i| generate_variant(v, i, None).entry)
         })
         .collect()
 }

@@ -286,12 +286,9 @@ pub fn instance_table() -> Vec<InstanceInfo> {
 /// [`instance_table`] followed by the first `variant_instances` instances of every training
 /// variant (training split), variant by variant: the benchmark's instances keep their positions.
 pub fn instance_table_with(variant_instances: usize) -> Vec<InstanceInfo> {
-    let variants = benchmark::variant_ids(variant_instances)
-        .into_iter()
-        .filter_map(|id| benchmark::instance(&id).ok().map(|i| i.entry));
     benchmark::manifest()
         .into_iter()
-        .chain(variants)
+        .chain(benchmark::variant_manifest(variant_instances))
         .map(|e| InstanceInfo {
             category: e.category.name().into(),
             split: DatasetSplit::of(e.split).name().into(),

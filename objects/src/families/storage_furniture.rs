@@ -72,7 +72,7 @@ fn build(r: &mut Rng, flap: bool) -> Generated {
     let door_top = z - 0.002;
     let door_bottom = plinth + 0.004;
     let door_h = door_top - door_bottom;
-    if flap {
+    let (lower, motion) = if flap {
         let f = dropdown_door(
             "flap",
             [front, 0.0, door_bottom],
@@ -85,10 +85,7 @@ fn build(r: &mut Rng, flap: bool) -> Generated {
             r.p("goal_rad", 1.0, 1.2),
             Dyn::hinge(r),
         );
-        handles.push(f.handle);
-        motions.push(Motion::DropDown);
-        root.child(f.body);
-        parts.push(f.decl);
+        (f, Motion::DropDown)
     } else {
         let door = vertical_door(
             "door",
@@ -102,11 +99,12 @@ fn build(r: &mut Rng, flap: bool) -> Generated {
             1.57,
             Dyn::hinge(r),
         );
-        handles.push(door.handle);
-        motions.push(Motion::VerticalDoor);
-        root.child(door.body);
-        parts.push(door.decl);
-    }
+        (door, Motion::VerticalDoor)
+    };
+    handles.push(lower.handle);
+    motions.push(motion);
+    root.child(lower.body);
+    parts.push(lower.decl);
     let k = if flap {
         parts.len() - 1
     } else {

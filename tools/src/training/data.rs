@@ -21,15 +21,13 @@ pub struct Split {
 impl Split {
     /// Keep only the clouds whose target joint is opened by at most `max_fraction`.
     pub fn keep_fraction_at_most(&mut self, max_fraction: f32) {
-        let keep: Vec<bool> = self
-            .joint_fractions
-            .iter()
-            .map(|f| *f <= max_fraction)
-            .collect();
-        let mut k = keep.iter();
-        self.clouds.retain(|_| *k.next().unwrap_or(&false));
-        let mut k = keep.iter();
-        self.instances.retain(|_| *k.next().unwrap_or(&false));
+        let mut keep = self.joint_fractions.iter().map(|f| *f <= max_fraction);
+        let kept: (Vec<_>, Vec<_>) = std::mem::take(&mut self.clouds)
+            .into_iter()
+            .zip(std::mem::take(&mut self.instances))
+            .filter(|_| keep.next().unwrap_or(false))
+            .unzip();
+        (self.clouds, self.instances) = kept;
         self.joint_fractions.retain(|f| *f <= max_fraction);
     }
 }
