@@ -40,7 +40,7 @@ impl Variant {
 }
 
 /// The training variants: motions that the training categories' benchmark instances lack.
-pub const VARIANTS: [Variant; 2] = [
+pub const VARIANTS: [Variant; 4] = [
     Variant {
         category: Category::StorageFurniture,
         name: "flap",
@@ -50,6 +50,16 @@ pub const VARIANTS: [Variant; 2] = [
         category: Category::Kettle,
         name: "lift",
         generator: families::kettle::generate_lift,
+    },
+    Variant {
+        category: Category::Kettle,
+        name: "bail",
+        generator: families::kettle::generate_bail,
+    },
+    Variant {
+        category: Category::Laptop,
+        name: "compact",
+        generator: families::laptop::generate_compact,
     },
 ];
 
@@ -679,11 +689,31 @@ mod tests {
         assert_ne!(lift.entry.seed, seed_of(Category::Kettle, 0));
         let again = instance("kettle+lift-0000").unwrap();
         assert_eq!(again.model, lift.model);
+        let bail = instance("kettle+bail-0000").unwrap();
+        assert_eq!(bail.entry.motion, Motion::Bail);
+        assert_eq!(bail.entry.part, "bail");
+        assert_eq!(bail.entry.joint_type, JointType::Revolute);
+        let compact = instance("laptop+compact-0000").unwrap();
+        assert_eq!(compact.entry.motion, Motion::Lid);
+        assert_eq!(compact.entry.joint_type, JointType::Revolute);
+        assert_ne!(compact.entry.seed, seed_of(Category::Laptop, 0));
+        // The compact clamshell is narrower than every laptop of the benchmark (0.30–0.36 m).
+        let width = |i: &Instance| i.params.iter().find(|p| p.0 == "width_m").unwrap().1;
+        for k in 0..5 {
+            let c = instance(&format!("laptop+compact-{k:04}")).unwrap();
+            assert!(width(&c) <= 0.16, "{}", width(&c));
+        }
+        assert!(width(&instance("laptop-0000").unwrap()) >= 0.30);
         // The benchmark's instances do not use the variants.
         assert!(
             manifest()
                 .iter()
                 .all(|e| e.motion != Motion::Lift || e.category == Category::KitchenPot)
+        );
+        assert!(
+            manifest()
+                .iter()
+                .all(|e| e.motion != Motion::Bail || e.category == Category::Bucket)
         );
     }
 

@@ -261,7 +261,8 @@ fn when_training_variants_are_added_expect_earlier_shards_kept_and_variant_label
     // The variants come after the benchmark's 552 instances, in the training split, and the
     // benchmark's positions do not move.
     let table = instance_table_with(2);
-    assert_eq!(table.len(), 552 + 4);
+    let variants = flowbot_objects::benchmark::VARIANTS.len();
+    assert_eq!(table.len(), 552 + 2 * variants);
     assert_eq!(table[..552], flowbot_twin::dataset::instance_table()[..]);
     assert_eq!(table[552].id, "storage_furniture+flap-0000");
     assert_eq!(table[552].category, "storage_furniture");
@@ -277,7 +278,10 @@ fn when_training_variants_are_added_expect_earlier_shards_kept_and_variant_label
     let again = generate(&a.0, &grown, &|_| {}).unwrap();
     assert!(again.instances.iter().all(|o| o.resumed));
     assert_eq!(files(&a.0.join("train")), before);
-    assert_eq!(format::read_index(&a.0).unwrap().instances.len(), 552 + 2);
+    assert_eq!(
+        format::read_index(&a.0).unwrap().instances.len(),
+        552 + variants
+    );
     let e = generate(&a.0, &settings(2), &|_| {}).unwrap_err();
     assert!(e.to_string().contains("instance table"), "{e}");
     let mut too_many = settings(2);
@@ -285,7 +289,8 @@ fn when_training_variants_are_added_expect_earlier_shards_kept_and_variant_label
     let e = generate(&a.0, &too_many, &|_| {}).unwrap_err();
     assert!(e.to_string().contains("variant_instances"), "{e}");
 
-    // The variants' samples carry their own motion: the flap turns, the kettle's lid slides up.
+    // The variants' samples carry their own motion: the flap, the bail and the compact lid turn
+    // about horizontal axes, the kettle's lid slides up.
     let mut s = settings(1);
     s.samples_per_instance = 2;
     s.limit_instances = None;
@@ -294,6 +299,8 @@ fn when_training_variants_are_added_expect_earlier_shards_kept_and_variant_label
     for (id, prismatic) in [
         ("storage_furniture+flap-0000", false),
         ("kettle+lift-0000", true),
+        ("kettle+bail-0000", false),
+        ("laptop+compact-0000", false),
     ] {
         let p = planned.iter().find(|p| p.id == id).unwrap();
         assert_eq!(p.split, DatasetSplit::Train);
@@ -306,7 +313,7 @@ fn when_training_variants_are_added_expect_earlier_shards_kept_and_variant_label
             if prismatic {
                 assert!(x.axis[2] > 0.99, "{id}: lift axis {:?}", x.axis);
             } else {
-                assert!(x.axis[2].abs() < 0.01, "{id}: flap axis {:?}", x.axis);
+                assert!(x.axis[2].abs() < 0.01, "{id}: hinge axis {:?}", x.axis);
             }
         }
     }

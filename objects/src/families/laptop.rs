@@ -1,9 +1,62 @@
 //! Laptop: a 300–360 × 210–250 mm base with the screen lid hinged at its back edge. The lid has a
 //! grip bar on top near its front edge so the parallel jaw can hold it.
+//!
+//! The compact variant ([`generate_compact`], training data only) is a pocket-sized clamshell
+//! (a travel mirror, a game console, a handheld organiser): 80–160 mm across, 90–180 mm deep.
 
 use super::parts::{Dyn, Handle, lid};
 use super::{Generated, Motion, Rng, colours};
 use crate::builder::{Body, Class, Look};
+
+/// Generate one pocket-sized clamshell: the lid as large as the base, hinged at its back edge,
+/// with a slim grip bar across most of its width.
+pub fn generate_compact(r: &mut Rng) -> Generated {
+    let w = r.p("width_m", 0.08, 0.16);
+    let d = r.p("depth_m", 0.09, 0.18);
+    let base_h = r.p("base_thickness_m", 0.010, 0.018);
+    let mut root = Body::new("base", [0.0; 3]);
+    root.span(
+        "base",
+        [-d / 2.0, -w / 2.0, 0.0],
+        [d / 2.0, w / 2.0, base_h],
+        Class::Body,
+    );
+    let l = lid(
+        "lid",
+        [d / 2.0, 0.0, base_h + 0.001],
+        d,
+        w,
+        0.008,
+        r.u(0.025, 0.035),
+        Handle {
+            length: w * r.u(0.6, 0.8),
+            radius: r.u(0.006, 0.008),
+            standoff: r.u(0.025, 0.03),
+        },
+        r.u(2.0, 2.6),
+        r.p("goal_rad", 1.3, 1.6),
+        Dyn {
+            damping: r.u(0.02, 0.1),
+            frictionloss: r.u(0.01, 0.05),
+        },
+    );
+    let handle = l.handle;
+    root.child(l.body);
+    Generated {
+        root,
+        parts: vec![l.decl],
+        target: "lid".into(),
+        handle,
+        motion: Motion::Lid,
+        look: Look {
+            density_kg_m3: 1500.0,
+            front_density_kg_m3: 400.0,
+            body_rgba: colours::PLASTIC,
+            front_rgba: colours::STEEL,
+        },
+        free_base: false,
+    }
+}
 
 /// Generate one laptop.
 pub fn generate(r: &mut Rng) -> Generated {

@@ -1,5 +1,5 @@
 //! Movable-part archetypes shared by the families: vertical-hinge doors, drop-down doors, lids,
-//! hanging levers, drawers and slides. Each returns the part's body, its declaration and the centre
+//! hanging levers, drawers, slides, lift-off lids and bails. Each returns the part's body, its declaration and the centre
 //! of its handle bar in the parent frame at the closed state.
 
 use crate::builder::{Body, Class, Joint, PartDecl, V3};
@@ -429,6 +429,66 @@ pub fn lift_lid(
         body: b,
         decl: decl(name, JointType::Prismatic, goal),
         handle: [centre[0], centre[1], centre[2] + thick + h.standoff],
+    }
+}
+
+/// A bail: two arms pivoting at `pivot` on a horizontal axis (along y), `arm` out to each side,
+/// joined by a bar `height` above the pivot, with a grip bar standing `h.standoff` out of the
+/// bail's plane on its −x side. Upright at q = 0; the joint runs from lying toward +x (q =
+/// `lying`, the closed state) to upright (q = 0, the open state). Body `{name}`, joint
+/// `{name}_joint`.
+pub fn bail(name: &str, pivot: V3, arm: f64, height: f64, lying: f64, h: Handle, d: Dyn) -> Part {
+    let mut b = Body::new(name, pivot);
+    b.joint = Some(joint(
+        &format!("{name}_joint"),
+        JointType::Revolute,
+        [0.0, 1.0, 0.0],
+        (0.0, lying),
+        d,
+    ));
+    for (i, y) in [-1.0, 1.0].iter().enumerate() {
+        b.capsule(
+            &format!("{name}_arm{i}"),
+            [0.0, y * arm, 0.0],
+            [0.0, y * arm * 0.6, height],
+            0.005,
+            Class::Handle,
+        );
+    }
+    b.capsule(
+        &format!("{name}_bar"),
+        [0.0, -arm * 0.6, height],
+        [0.0, arm * 0.6, height],
+        0.008,
+        Class::Handle,
+    );
+    b.bar_handle(
+        &format!("{name}_grip"),
+        [-0.008, 0.0, height],
+        [0.0, 1.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        h.length,
+        h.radius,
+        h.standoff,
+    );
+    // Grip centre at q = lying: (−standoff − 0.008, 0, height) turned about +y by `lying`.
+    let (s, c) = lying.sin_cos();
+    let g = [-h.standoff - 0.008, 0.0, height];
+    Part {
+        body: b,
+        decl: PartDecl {
+            name: name.into(),
+            body: name.into(),
+            joint: format!("{name}_joint"),
+            joint_type: JointType::Revolute,
+            closed: lying,
+            open: 0.0,
+        },
+        handle: [
+            pivot[0] + c * g[0] + s * g[2],
+            pivot[1],
+            pivot[2] - s * g[0] + c * g[2],
+        ],
     }
 }
 
