@@ -40,7 +40,7 @@ impl Variant {
 }
 
 /// The training variants: motions that the training categories' benchmark instances lack.
-pub const VARIANTS: [Variant; 4] = [
+pub const VARIANTS: [Variant; 5] = [
     Variant {
         category: Category::StorageFurniture,
         name: "flap",
@@ -60,6 +60,11 @@ pub const VARIANTS: [Variant; 4] = [
         category: Category::Laptop,
         name: "compact",
         generator: families::laptop::generate_compact,
+    },
+    Variant {
+        category: Category::TrashCan,
+        name: "lift",
+        generator: families::trash_can::generate_lift,
     },
 ];
 
@@ -693,6 +698,9 @@ mod tests {
         assert_eq!(bail.entry.motion, Motion::Bail);
         assert_eq!(bail.entry.part, "bail");
         assert_eq!(bail.entry.joint_type, JointType::Revolute);
+        let bin = instance("trash_can+lift-0000").unwrap();
+        assert_eq!(bin.entry.motion, Motion::Lift);
+        assert_eq!(bin.entry.joint_type, JointType::Prismatic);
         let compact = instance("laptop+compact-0000").unwrap();
         assert_eq!(compact.entry.motion, Motion::Lid);
         assert_eq!(compact.entry.joint_type, JointType::Revolute);

@@ -290,7 +290,7 @@ fn when_training_variants_are_added_expect_earlier_shards_kept_and_variant_label
     assert!(e.to_string().contains("variant_instances"), "{e}");
 
     // The variants' samples carry their own motion: the flap, the bail and the compact lid turn
-    // about horizontal axes, the kettle's lid slides up.
+    // about horizontal axes, the kettle's and the bin's lids slide up.
     let mut s = settings(1);
     s.samples_per_instance = 2;
     s.limit_instances = None;
@@ -301,6 +301,7 @@ fn when_training_variants_are_added_expect_earlier_shards_kept_and_variant_label
         ("kettle+lift-0000", true),
         ("kettle+bail-0000", false),
         ("laptop+compact-0000", false),
+        ("trash_can+lift-0000", true),
     ] {
         let p = planned.iter().find(|p| p.id == id).unwrap();
         assert_eq!(p.split, DatasetSplit::Train);
