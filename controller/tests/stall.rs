@@ -229,9 +229,13 @@ fn when_a_revolute_plan_stalls_and_the_next_view_shows_a_slide_expect_a_prismati
         "kinds {:?}",
         o.kinds
     );
-    // Off (the default): the stalled arc keeps its type.
+    // Off: the stalled arc keeps its type.
+    assert!(ControllerConfig::default().revise_revolute_type_after_failure);
     let o = run_with(
-        ControllerConfig::default(),
+        ControllerConfig {
+            revise_revolute_type_after_failure: false,
+            ..Default::default()
+        },
         Block::UntilRecovered(1),
         &mut SlideSeenLater { calls: 0 },
     );

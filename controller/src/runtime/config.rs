@@ -153,8 +153,9 @@ pub struct ControllerConfig {
     /// A part planned as revolute becomes prismatic at the first observation after the revolute
     /// plan failed (a stall recovered, or a lost grasp) when that observation says prismatic
     /// (the classifier, with a flow the rotation check leaves prismatic): an arc that the part
-    /// does not follow, seen then as a slide. Off by default (crate README of
-    /// `flowbot-flowprojnet`, "Training variants").
+    /// does not follow, seen then as a slide. On by default (crate README of
+    /// `flowbot-flowprojnet`, "Training variants": a kitchen pot whose closed lid the network
+    /// calls hinged).
     pub revise_revolute_type_after_failure: bool,
     /// How many times a stall (the end effector farther than `no_progress_error_m` from its
     /// reference for `no_progress_time_s`) is recovered instead of faulting: the motion stops
@@ -234,7 +235,7 @@ impl Default for ControllerConfig {
             regrasp_at_reach_end: true,
             revise_prismatic_type: false,
             revise_prismatic_type_after_failure: true,
-            revise_revolute_type_after_failure: false,
+            revise_revolute_type_after_failure: true,
             max_stall_recoveries: 2,
             no_progress_error_m: 0.08,
             no_progress_time_s: 1.0,
