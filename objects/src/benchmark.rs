@@ -458,13 +458,28 @@ pub fn variant_ids(per_variant: usize) -> Vec<String> {
 /// The manifest lines of the first `per_variant` instances of every training variant, in
 /// [`variant_ids`] order.
 pub fn variant_manifest(per_variant: usize) -> Vec<ManifestEntry> {
+    variant_manifest_of(per_variant, &VARIANTS.iter().collect::<Vec<_>>())
+}
+
+/// As [`variant_manifest`], for the given variants only, in the order of [`VARIANTS`].
+pub fn variant_manifest_of(per_variant: usize, variants: &[&Variant]) -> Vec<ManifestEntry> {
     VARIANTS
         .iter()
+        .filter(|v| {
+            variants
+                .iter()
+                .any(|w| w.name == v.name && w.category == v.category)
+        })
         .flat_map(|v| {
             (0..per_variant.min(MAX_VARIANT_INSTANCES))
                 .map(move |i| generate_variant(v, i, None).entry)
         })
         .collect()
+}
+
+/// The training variant whose id prefix is `prefix` (`kettle+bail`).
+pub fn variant_by_prefix(prefix: &str) -> Option<&'static Variant> {
+    VARIANTS.iter().find(|v| v.prefix() == prefix)
 }
 
 /// Generate instance `id` (a benchmark id or a training variant's).

@@ -289,6 +289,23 @@ fn when_training_variants_are_added_expect_earlier_shards_kept_and_variant_label
     let e = generate(&a.0, &too_many, &|_| {}).unwrap_err();
     assert!(e.to_string().contains("variant_instances"), "{e}");
 
+    // A chosen subset keeps the order of the variants' list; an unknown or repeated name is
+    // refused, naming the field.
+    let chosen = flowbot_twin::dataset::instance_table_of(
+        1,
+        &["kettle+bail".into(), "storage_furniture+flap".into()],
+    );
+    assert_eq!(chosen.len(), 552 + 2);
+    assert_eq!(chosen[552].id, "storage_furniture+flap-0000");
+    assert_eq!(chosen[553].id, "kettle+bail-0000");
+    for bad in [vec!["kettle+spout"], vec!["kettle+bail", "kettle+bail"]] {
+        let mut s = settings(2);
+        s.variant_instances = 1;
+        s.variants = bad.iter().map(|v| v.to_string()).collect();
+        let e = generate(&a.0, &s, &|_| {}).unwrap_err().to_string();
+        assert!(e.contains("'variants'"), "{e}");
+    }
+
     // The variants' samples carry their own motion: the flap, the bail and the compact lid turn
     // about horizontal axes, the kettle's and the bin's lids slide up.
     let mut s = settings(1);

@@ -122,6 +122,9 @@ pub struct GeneratorSettings {
     /// categories that the benchmark's episodes never use) added to the training split, after
     /// the benchmark's instances in the instance table (0: the benchmark's instances only).
     pub variant_instances: usize,
+    /// Which training variants `variant_instances` applies to, by id prefix
+    /// (`kettle+bail`); empty: all of them. The table keeps the order of `benchmark::VARIANTS`.
+    pub variants: Vec<String>,
 }
 
 impl Default for GeneratorSettings {
@@ -139,6 +142,7 @@ impl Default for GeneratorSettings {
             other_part_max_fraction: 0.3,
             hold_probability: 0.5,
             variant_instances: 0,
+            variants: Vec::new(),
         }
     }
 }
@@ -192,6 +196,21 @@ impl GeneratorSettings {
         }
         if !(0.0..=1.0).contains(&self.hold_probability) {
             return bad("hold_probability", "must be within [0, 1]");
+        }
+        for (i, name) in self.variants.iter().enumerate() {
+            if benchmark::variant_by_prefix(name).is_none() {
+                let known: Vec<String> = benchmark::VARIANTS.iter().map(|v| v.prefix()).collect();
+                return bad(
+                    "variants",
+                    &format!(
+                        "unknown training variant '{name}' (known: {})",
+                        known.join(", ")
+                    ),
+                );
+            }
+            if self.variants[..i].contains(name) {
+                return bad("variants", &format!("'{name}' is named twice"));
+            }
         }
         if self.variant_instances > benchmark::MAX_VARIANT_INSTANCES {
             return bad(
@@ -286,9 +305,23 @@ pub fn instance_table() -> Vec<InstanceInfo> {
 /// [`instance_table`] followed by the first `variant_instances` instances of every training
 /// variant (training split), variant by variant: the benchmark's instances keep their positions.
 pub fn instance_table_with(variant_instances: usize) -> Vec<InstanceInfo> {
+    instance_table_of(variant_instances, &[])
+}
+
+/// As [`instance_table_with`], for the training variants named by id prefix in `variants` (empty:
+/// all; unknown names are skipped, [`GeneratorSettings`] refuses them).
+pub fn instance_table_of(variant_instances: usize, variants: &[String]) -> Vec<InstanceInfo> {
+    let chosen: Vec<&benchmark::Variant> = if variants.is_empty() {
+        benchmark::VARIANTS.iter().collect()
+    } else {
+        variants
+            .iter()
+            .filter_map(|n| benchmark::variant_by_prefix(n))
+            .collect()
+    };
     benchmark::manifest()
         .into_iter()
-        .chain(benchmark::variant_manifest(variant_instances))
+        .chain(benchmark::variant_manifest_of(variant_instances, &chosen))
         .map(|e| InstanceInfo {
             category: e.category.name().into(),
             split: DatasetSplit::of(e.split).name().into(),
@@ -718,7 +751,7 @@ pub fn generate(
 ) -> Result<GenerationReport, GenerateError> {
     let t0 = Instant::now();
     settings.check()?;
-    let table = instance_table_with(settings.variant_instances);
+    let table = instance_table_of(settings.variant_instances, &settings.variants);
     let planned = plan(settings, &table);
     let io = |path: &Path| {
         let path = path.to_path_buf();

@@ -45,10 +45,15 @@ pub struct DatasetCmd {
     #[arg(long, default_value_t = 0.5)]
     hold_probability: f64,
     /// Instances of each training variant (further shapes of training categories, never used by
-    /// the benchmark's episodes: a storage-furniture flap, a kettle's lift-off lid) added to the
+    /// the benchmark's episodes: a storage-furniture flap, a kettle's lift-off lid, a camping
+    /// kettle's bail, a pocket-sized clamshell, a storage bin's lift-off lid) added to the
     /// training split.
     #[arg(long, default_value_t = 0, value_name = "N")]
     variant_instances: usize,
+    /// Only these training variants, by id prefix, comma separated
+    /// (`storage_furniture+flap,kettle+lift`); default: all.
+    #[arg(long, value_delimiter = ',', value_name = "PREFIXES")]
+    variants: Vec<String>,
 }
 
 impl DatasetCmd {
@@ -72,9 +77,13 @@ impl DatasetCmd {
             min_part_points: self.min_part_points,
             hold_probability: self.hold_probability,
             variant_instances: self.variant_instances,
+            variants: self.variants.iter().map(|v| v.trim().to_string()).collect(),
             ..GeneratorSettings::default()
         };
-        let table = flowbot_twin::dataset::instance_table_with(settings.variant_instances);
+        let table = flowbot_twin::dataset::instance_table_of(
+            settings.variant_instances,
+            &settings.variants,
+        );
         let planned = flowbot_twin::dataset::plan(&settings, &table).len();
         let bar = ProgressBar::new((planned * settings.samples_per_instance) as u64);
         bar.set_style(
