@@ -2,7 +2,7 @@
 //! starts lying on the far side and is raised upright. A grip on the bail's bar gives the jaw a
 //! hold.
 
-use super::parts::{Dyn, Handle, bail};
+use super::parts::{Dyn, Handle, bail, bail_ears};
 use super::{Generated, Motion, Rng, colours};
 use crate::builder::{Body, Class, Look};
 
@@ -14,14 +14,7 @@ pub fn generate(r: &mut Rng) -> Generated {
     let lying = r.p("bail_rest_angle_rad", 1.15, 1.35);
     let mut root = Body::new("base", [0.0; 3]);
     root.cylinder("body", [0.0, 0.0, 0.0], [0.0, 0.0, h], rad, Class::Body);
-    for (i, y) in [-1.0, 1.0].iter().enumerate() {
-        root.span(
-            &format!("ear{i}"),
-            [-0.015, y * rad - 0.01, h - 0.04],
-            [0.015, y * rad + 0.01, h - 0.005],
-            Class::Body,
-        );
-    }
+    bail_ears(&mut root, rad, 0.015, 0.01, (h - 0.04, h - 0.005));
     // The bail: upright at q = 0, arms at y = ±(rad + 0.015); closed = lying toward +x.
     let d = Dyn {
         damping: r.u(0.05, 0.2),

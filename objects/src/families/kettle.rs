@@ -5,7 +5,7 @@
 //! lifts straight up by its knob bar. The bail variant ([`generate_bail`], training data only) is
 //! a camping kettle whose carrying bail, pivoting on the rim, lies on one side and is raised upright.
 
-use super::parts::{Dyn, Handle, bail, lid, lift_lid};
+use super::parts::{Dyn, Handle, bail, bail_ears, lid, lift_lid};
 use super::{Generated, Motion, Rng, colours};
 use crate::builder::{Body, Class, Look};
 
@@ -42,14 +42,7 @@ pub fn generate_bail(r: &mut Rng) -> Generated {
         0.012,
         Class::Body,
     );
-    for (i, y) in [-1.0, 1.0].iter().enumerate() {
-        root.span(
-            &format!("ear{i}"),
-            [-0.012, y * rad - 0.008, h - 0.03],
-            [0.012, y * rad + 0.008, h - 0.004],
-            Class::Body,
-        );
-    }
+    bail_ears(&mut root, rad, 0.012, 0.008, (h - 0.03, h - 0.004));
     let d = Dyn {
         damping: r.u(0.05, 0.2),
         frictionloss: r.u(0.02, 0.1),

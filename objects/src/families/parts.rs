@@ -432,6 +432,19 @@ pub fn lift_lid(
     }
 }
 
+/// The two ears on a round body's rim at y = ±`rad` that carry a bail's pivots: blocks
+/// `2·half_x` × `2·half_y`, from `z.0` up to `z.1` [m].
+pub fn bail_ears(b: &mut Body, rad: f64, half_x: f64, half_y: f64, z: (f64, f64)) {
+    for (i, y) in [-1.0, 1.0].iter().enumerate() {
+        b.span(
+            &format!("ear{i}"),
+            [-half_x, y * rad - half_y, z.0],
+            [half_x, y * rad + half_y, z.1],
+            Class::Body,
+        );
+    }
+}
+
 /// A bail: two arms pivoting at `pivot` on a horizontal axis (along y), `arm` out to each side,
 /// joined by a bar `height` above the pivot, with a grip bar standing `h.standoff` out of the
 /// bail's plane on its −x side. Upright at q = 0; the joint runs from lying toward +x (q =
