@@ -458,18 +458,15 @@ pub fn variant_ids(per_variant: usize) -> Vec<String> {
 /// The manifest lines of the first `per_variant` instances of every training variant, in
 /// [`variant_ids`] order.
 pub fn variant_manifest(per_variant: usize) -> Vec<ManifestEntry> {
-    variant_manifest_of(per_variant, &VARIANTS.iter().collect::<Vec<_>>())
+    variant_manifest_of(per_variant, &[])
 }
 
-/// As [`variant_manifest`], for the given variants only, in the order of [`VARIANTS`].
-pub fn variant_manifest_of(per_variant: usize, variants: &[&Variant]) -> Vec<ManifestEntry> {
+/// As [`variant_manifest`], for the variants whose id prefixes are in `prefixes` only (empty:
+/// all), in the order of [`VARIANTS`].
+pub fn variant_manifest_of(per_variant: usize, prefixes: &[String]) -> Vec<ManifestEntry> {
     VARIANTS
         .iter()
-        .filter(|v| {
-            variants
-                .iter()
-                .any(|w| w.name == v.name && w.category == v.category)
-        })
+        .filter(|v| prefixes.is_empty() || prefixes.contains(&v.prefix()))
         .flat_map(|v| {
             (0..per_variant.min(MAX_VARIANT_INSTANCES))
                 .map(move |i| generate_variant(v, i, None).entry)

@@ -311,17 +311,9 @@ pub fn instance_table_with(variant_instances: usize) -> Vec<InstanceInfo> {
 /// As [`instance_table_with`], for the training variants named by id prefix in `variants` (empty:
 /// all; unknown names are skipped, [`GeneratorSettings`] refuses them).
 pub fn instance_table_of(variant_instances: usize, variants: &[String]) -> Vec<InstanceInfo> {
-    let chosen: Vec<&benchmark::Variant> = if variants.is_empty() {
-        benchmark::VARIANTS.iter().collect()
-    } else {
-        variants
-            .iter()
-            .filter_map(|n| benchmark::variant_by_prefix(n))
-            .collect()
-    };
     benchmark::manifest()
         .into_iter()
-        .chain(benchmark::variant_manifest_of(variant_instances, &chosen))
+        .chain(benchmark::variant_manifest_of(variant_instances, variants))
         .map(|e| InstanceInfo {
             category: e.category.name().into(),
             split: DatasetSplit::of(e.split).name().into(),

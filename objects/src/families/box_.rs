@@ -1,8 +1,8 @@
 //! Storage box with a hinged lid (250–400 × 200–300 mm, 120–200 mm high).
 
-use super::parts::{Dyn, Handle, carcass, lid};
+use super::parts::{Dyn, Handle, closed_box, lid};
 use super::{Generated, Motion, Rng, colours};
-use crate::builder::{Body, Class, Look};
+use crate::builder::{Body, Look};
 
 /// Generate one box.
 pub fn generate(r: &mut Rng) -> Generated {
@@ -11,13 +11,7 @@ pub fn generate(r: &mut Rng) -> Generated {
     let h = r.p("height_m", 0.12, 0.20);
     let t = 0.01;
     let mut root = Body::new("base", [0.0; 3]);
-    carcass(&mut root, "", d, w, h - t, t, 0.0);
-    root.span(
-        "front",
-        [-d / 2.0, -w / 2.0, 0.0],
-        [-d / 2.0 + t, w / 2.0, h - t],
-        Class::Body,
-    );
+    closed_box(&mut root, d, w, h - t, t);
     let l = lid(
         "lid",
         [d / 2.0, 0.0, h - t + 0.001],

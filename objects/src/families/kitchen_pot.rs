@@ -1,7 +1,7 @@
 //! Kitchen pot (a square casserole, 200–280 mm across and 120–180 mm high) whose lid lifts
 //! straight up by its bar handle.
 
-use super::parts::{Dyn, Handle, carcass, lift_lid};
+use super::parts::{Dyn, Handle, closed_box, lift_lid};
 use super::{Generated, Motion, Rng, colours};
 use crate::builder::{Body, Class, Look};
 
@@ -11,13 +11,7 @@ pub fn generate(r: &mut Rng) -> Generated {
     let h = r.p("height_m", 0.12, 0.18);
     let t = 0.006;
     let mut root = Body::new("base", [0.0; 3]);
-    carcass(&mut root, "", s, s, h, t, 0.0);
-    root.span(
-        "front",
-        [-s / 2.0, -s / 2.0, 0.0],
-        [-s / 2.0 + t, s / 2.0, h],
-        Class::Body,
-    );
+    closed_box(&mut root, s, s, h, t);
     for (i, y) in [-1.0, 1.0].iter().enumerate() {
         root.capsule(
             &format!("side_handle{i}"),

@@ -505,6 +505,18 @@ pub fn bail(name: &str, pivot: V3, arm: f64, height: f64, lying: f64, h: Handle,
     }
 }
 
+/// A [`carcass`] on the floor with its front closed too: a box open only at the top, as bins,
+/// pots and chests are (the front panel is the geom `front`).
+pub fn closed_box(b: &mut Body, depth: f64, width: f64, height: f64, t: f64) {
+    carcass(b, "", depth, width, height, t, 0.0);
+    b.span(
+        "front",
+        [-depth / 2.0, -width / 2.0, 0.0],
+        [-depth / 2.0 + t, width / 2.0, height],
+        Class::Body,
+    );
+}
+
 /// Hollow rectangular carcass open at the front (x = −depth/2): back, sides, top and bottom panels
 /// of thickness `t`, from z = `z0` to `z0 + height`.
 pub fn carcass(b: &mut Body, prefix: &str, depth: f64, width: f64, height: f64, t: f64, z0: f64) {

@@ -4,7 +4,7 @@
 //! The lift-off variant ([`generate_lift`], training data only) is a storage bin whose lid
 //! covers its whole top and lifts straight off by a bar at its centre.
 
-use super::parts::{Dyn, Handle, carcass, lid, lift_lid};
+use super::parts::{Dyn, Handle, closed_box, lid, lift_lid};
 use super::{Generated, Motion, Rng, colours};
 use crate::builder::{Body, Look};
 
@@ -16,13 +16,7 @@ pub fn generate_lift(r: &mut Rng) -> Generated {
     let h = r.p("height_m", 0.25, 0.45);
     let t = 0.01;
     let mut root = Body::new("base", [0.0; 3]);
-    carcass(&mut root, "", d, w, h, t, 0.0);
-    root.span(
-        "front",
-        [-d / 2.0, -w / 2.0, 0.0],
-        [-d / 2.0 + t, w / 2.0, h],
-        crate::builder::Class::Body,
-    );
+    closed_box(&mut root, d, w, h, t);
     let l = lift_lid(
         "lid",
         [0.0, 0.0, h + 0.001],
@@ -61,14 +55,7 @@ pub fn generate(r: &mut Rng) -> Generated {
     let h = r.p("height_m", 0.45, 0.60);
     let t = 0.01;
     let mut root = Body::new("base", [0.0; 3]);
-    carcass(&mut root, "", d, w, h - t, t, 0.0);
-    // Closed front (a bin is a box): the carcass helper leaves it open.
-    root.span(
-        "front",
-        [-d / 2.0, -w / 2.0, 0.0],
-        [-d / 2.0 + t, w / 2.0, h - t],
-        crate::builder::Class::Body,
-    );
+    closed_box(&mut root, d, w, h - t, t);
     let l = lid(
         "lid",
         [d / 2.0, 0.0, h - t + 0.001],
