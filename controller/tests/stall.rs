@@ -32,6 +32,10 @@ struct Outcome {
     largest_command_step_rad: f64,
     /// The type each plan was made with, in order.
     kinds: Vec<Option<ArticulationType>>,
+    /// Every articulation segment planned: the stalls recovered before it, whether it followed
+    /// an articulation estimate (an arc or a line; none: a step along the flow) and the
+    /// reference position it started from [m].
+    segments: Vec<(usize, bool, [f64; 3])>,
 }
 
 /// Run with `cfg` until the controller finishes or faults. 0.2 s into the first articulation
@@ -52,6 +56,7 @@ fn run_with(cfg: ControllerConfig, block: Block, perception: &mut dyn Perception
     let mut last_cmd_q: Option<[f64; 7]> = None;
     let mut largest_command_step_rad: f64 = 0.0;
     let mut status = TickStatus::Running;
+    let mut segments = Vec::new();
     for _ in 0..300_000 {
         let (cmd, s, phase) = common::tick_recording(&mut ctrl, &state, &mut phases);
         status = s;
@@ -78,7 +83,18 @@ fn run_with(cfg: ControllerConfig, block: Block, perception: &mut dyn Perception
                     mask: &mask,
                     camera_position: common::CAMERA_M,
                 };
+                let before = ctrl.replans.len();
                 let _ = ctrl.service(&state, perception, Some(input));
+                if let Some(r) = ctrl.replans.get(before)
+                    && r.phase == Phase::Replan
+                {
+                    let at = ctrl.reference_pose().translation.vector;
+                    segments.push((
+                        ctrl.stall_recoveries_done(),
+                        r.estimate.is_some(),
+                        [at.x, at.y, at.z],
+                    ));
+                }
             }
             TickStatus::Running => {}
         }
@@ -112,6 +128,7 @@ fn run_with(cfg: ControllerConfig, block: Block, perception: &mut dyn Perception
         steps_done: ctrl.steps_done(),
         largest_command_step_rad,
         kinds: ctrl.replans.iter().map(|r| r.kind).collect(),
+        segments,
     }
 }
 
@@ -245,6 +262,91 @@ fn when_a_revolute_plan_stalls_and_the_next_view_shows_a_slide_expect_a_prismati
         "kinds {:?}",
         o.kinds
     );
+}
+
+/// The classifier says revolute at every observation. The first two show a hinge flow (as
+/// [`SlideSeenLater`]); every later one a uniform pull along −x, with the hinge's projection (so
+/// an arc can still be inferred from it).
+struct PullSeenLater {
+    calls: usize,
+}
+
+impl Perception for PullSeenLater {
+    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
+        self.calls += 1;
+        let mut hinge = HingeSeenLater { calls: 1 };
+        let mut p = hinge.predict(input)?;
+        p.kind = Some(ArticulationType::Revolute);
+        if self.calls > 2 {
+            p.flow = vec![[-1.0, 0.0, 0.0]; input.points.len()];
+        }
+        Ok(p)
+    }
+    fn name(&self) -> &str {
+        "pull_seen_later"
+    }
+}
+
+#[test]
+fn when_a_plan_stalls_with_follow_flow_expect_steps_along_the_flow_at_the_grasp() {
+    let following = ControllerConfig::default();
+    let o = run_with(
+        following.clone(),
+        Block::UntilRecovered(1),
+        &mut PullSeenLater { calls: 0 },
+    );
+    assert_eq!(o.status, TickStatus::Done, "phases {:?}", o.phases);
+    assert_eq!(o.recoveries, 1);
+    assert!(
+        all(&o.kinds, ArticulationType::Revolute),
+        "kinds {:?}",
+        o.kinds
+    );
+    // The stalled segment followed the arc; every later one is a step along the flow.
+    assert_eq!(o.segments.first().map(|s| (s.0, s.1)), Some((0, true)));
+    let after: Vec<_> = o.segments.iter().filter(|s| s.0 == 1).collect();
+    assert!(after.len() >= 3, "segments {:?}", o.segments);
+    assert!(after.iter().all(|s| !s.1), "segments {:?}", o.segments);
+    // Each step moved the grasp along the flow (−x) by FlowBot3D's revolute step, as planned
+    // from the measured pose, or by a shorter creeping step at the edge of reach (3/4, 1/2 or
+    // 1/4 of it); a new grasp at the end of reach starts over.
+    let step_m = (ControllerConfig::default().revolute_step_rad * 0.5).max(0.02);
+    for w in after.windows(2).filter(|w| w[1].2[0] < w[0].2[0]) {
+        let d: Vec<f64> = (0..3).map(|i| w[1].2[i] - w[0].2[i]).collect();
+        let along = [1.0, 0.75, 0.5, 0.25]
+            .iter()
+            .any(|f| (d[0] + f * step_m).abs() < 2e-3);
+        assert!(
+            along && d[1].abs() < 2e-3 && d[2].abs() < 2e-3,
+            "step {d:?}, segments {:?}",
+            o.segments
+        );
+    }
+    // A stalled straight pull is followed by steps along the flow too.
+    let o = run_with(
+        following,
+        Block::UntilRecovered(1),
+        &mut common::UniformSlide([-1.0, 0.0, 0.0]),
+    );
+    assert_eq!(o.recoveries, 1);
+    assert_eq!(o.segments.first().map(|s| (s.0, s.1)), Some((0, true)));
+    let after: Vec<_> = o.segments.iter().filter(|s| s.0 == 1).collect();
+    assert!(!after.is_empty(), "segments {:?}", o.segments);
+    assert!(after.iter().all(|s| !s.1), "segments {:?}", o.segments);
+    // Off (on by default): the plans after the stall are arcs again.
+    assert!(ControllerConfig::default().follow_flow_after_failure);
+    let o = run_with(
+        ControllerConfig {
+            follow_flow_after_failure: false,
+            ..Default::default()
+        },
+        Block::UntilRecovered(1),
+        &mut PullSeenLater { calls: 0 },
+    );
+    assert_eq!(o.recoveries, 1);
+    let after: Vec<_> = o.segments.iter().filter(|s| s.0 == 1).collect();
+    assert!(!after.is_empty(), "segments {:?}", o.segments);
+    assert!(after.iter().all(|s| s.1), "segments {:?}", o.segments);
 }
 
 /// Whether every plan in `kinds` was made with `kind`.

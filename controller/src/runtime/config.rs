@@ -157,6 +157,20 @@ pub struct ControllerConfig {
     /// `flowbot-flowprojnet`, "Training variants": a kitchen pot whose closed lid the network
     /// calls hinged).
     pub revise_revolute_type_after_failure: bool,
+    /// FlowBot++ only: once a plan has failed (a stall recovered, or the part lost while
+    /// pulling), every later segment is one step along the predicted flow at the grasp,
+    /// re-observed after each step, as FlowBot3D moves (while the part is hidden, the last
+    /// estimate's path). An arc about a wrong axis, or a straight pull on a part that turns,
+    /// keeps failing; the flow at the grasp is the prediction's most local and most reliable
+    /// part. On by default (top-level README, "Learned perception").
+    pub follow_flow_after_failure: bool,
+    /// At the end of the task (not when letting go for a new grasp), before the jaws let go:
+    /// the held reference moves smoothly (0.3 s) onto the arm's joints as measured then, so the
+    /// compliance's spring, stretched by a path that the part did not follow exactly, does not
+    /// push the part back as the jaws open; the jaws then open gradually, only 4 mm wider than
+    /// they held the part, and fully once the arm has backed off (fingers swinging wide open
+    /// beside a small part, such as a phone's lid, knock it back). On by default.
+    pub unload_before_release: bool,
     /// How many times a stall (the end effector farther than `no_progress_error_m` from its
     /// reference for `no_progress_time_s`) is recovered instead of faulting: the motion stops
     /// smoothly, the held reference yields to the measured pose, and the controller observes
@@ -236,6 +250,8 @@ impl Default for ControllerConfig {
             revise_prismatic_type: false,
             revise_prismatic_type_after_failure: true,
             revise_revolute_type_after_failure: true,
+            follow_flow_after_failure: true,
+            unload_before_release: true,
             max_stall_recoveries: 2,
             no_progress_error_m: 0.08,
             no_progress_time_s: 1.0,

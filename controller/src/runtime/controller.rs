@@ -212,6 +212,16 @@ pub struct Controller {
     last_tracking_error_m: f64,
     /// The plan failed (a stall or a lost grasp) since the type was last checked.
     failed_since_type_check: bool,
+    /// FlowBot++ with `follow_flow_after_failure`: a plan failed, so every later segment is
+    /// one step along the flow at the grasp.
+    following_flow: bool,
+    /// Releasing with `unload_before_release`: the held reference is yielding to the measured
+    /// arm and the jaws are still closed.
+    unloading: bool,
+    /// Releasing after unloading: the jaws are opening along a ramp.
+    opening_ramp: bool,
+    /// Unloading: the reference joints it started from and the measured joints it moves to.
+    unload_from: Option<([f64; DOF], [f64; DOF])>,
     /// Per-replan log (appended outside the tick).
     pub replans: Vec<ReplanRecord>,
     fault: Option<FaultReport>,
@@ -225,6 +235,8 @@ const STOP_TIME_S: f64 = 0.8;
 const YIELD_TIME_CONSTANT_S: f64 = 0.1;
 /// Longest wait for the yielding reference to settle before the next observation is taken [s].
 const YIELD_SETTLE_MAX_S: f64 = 1.0;
+/// How long the held reference takes to move onto the measured arm before the final release [s].
+const UNLOAD_TIME_S: f64 = 0.3;
 /// Joint gap below which the yielding reference counts as settled [rad].
 const YIELD_SETTLED_RAD: f64 = 0.01;
 /// Fewest part points a regrasp's observation needs before it is retaken from the activation
@@ -296,6 +308,10 @@ impl Controller {
             grasp_view_estimate: None,
             last_tracking_error_m: 0.0,
             failed_since_type_check: false,
+            following_flow: false,
+            unloading: false,
+            opening_ramp: false,
+            unload_from: None,
             replans: Vec::new(),
             fault: None,
             peak_force_n: 0.0,
@@ -332,8 +348,17 @@ impl Controller {
         self.phase = Phase::Release;
         self.pending = Pending::None;
         self.phase_start_s = now;
-        self.gripper_m = FINGER_OPEN_M;
         self.drive = Drive::Impedance;
+        // Holding the part at the end of the task with `unload_before_release`: the jaws stay
+        // closed while the held reference moves to where the arm is, so that the compliance's
+        // stored force does not push the part back as they let go.
+        self.unloading = self.cfg.unload_before_release
+            && !self.regrasp_pending
+            && self.gripper_m < FINGER_OPEN_M;
+        self.unload_from = None;
+        if !self.unloading {
+            self.gripper_m = FINGER_OPEN_M;
+        }
     }
 
     /// A new track starts: full playback rate, no stop, and a stall recovery (if any) is over.
@@ -418,6 +443,20 @@ impl Controller {
         self.release_requested = true;
     }
 
+    /// Record a failure (a stall, or the part lost) of the plan being executed, if the part was
+    /// being moved: the type is checked again at the next observation, and with
+    /// `follow_flow_after_failure` a failed FlowBot++ plan turns every later segment into a
+    /// step along the flow at the grasp.
+    fn note_failure_while_articulating(&mut self) {
+        if !matches!(self.phase, Phase::Articulate | Phase::Replan) {
+            return;
+        }
+        self.failed_since_type_check = true;
+        if self.cfg.follow_flow_after_failure && self.cfg.policy == Policy::FlowbotPp {
+            self.following_flow = true;
+        }
+    }
+
     /// A lost grasp: recover it if attempts are left (true), else the caller faults (false).
     /// Moving along a segment, the reference first stops smoothly; the release, the back-off
     /// (the retreat) and a new observation follow.
@@ -428,7 +467,7 @@ impl Controller {
         self.regrasps_done += 1;
         self.regrasp_pending = true;
         // Losing the part while pulling it (not missing it at the grasp) is a failed plan.
-        self.failed_since_type_check |= matches!(self.phase, Phase::Articulate | Phase::Replan);
+        self.note_failure_while_articulating();
         self.off_track_since = None;
         self.force_high_since = None;
         match self.phase {
@@ -463,7 +502,7 @@ impl Controller {
             return false;
         }
         self.stall_recoveries_done += 1;
-        self.failed_since_type_check |= matches!(self.phase, Phase::Articulate | Phase::Replan);
+        self.note_failure_while_articulating();
         self.yielding = true;
         self.yield_since_s = None;
         self.off_track_since = None;
@@ -617,11 +656,13 @@ impl Controller {
                         }
                         Phase::Retreat if self.regrasp_pending && !self.release_requested => {
                             // Backed off from a lost grasp: observe again and grasp anew.
+                            self.gripper_m = FINGER_OPEN_M;
                             self.phase = Phase::Observe;
                             self.pending = Pending::Observation;
                             self.phase_start_s = now;
                         }
                         Phase::Retreat => {
+                            self.gripper_m = FINGER_OPEN_M;
                             self.phase = Phase::Done;
                         }
                         _ => {}
@@ -648,7 +689,39 @@ impl Controller {
                 }
             }
             Phase::Release => {
-                if now - self.phase_start_s >= self.cfg.gripper_time_s {
+                if self.unloading {
+                    // The reference moves smoothly from where it was to the arm's joints as
+                    // measured at the first tick of the release (a fixed goal: chasing the
+                    // measured arm would let it drift), then the jaws begin to open.
+                    let (from, to) = *self
+                        .unload_from
+                        .get_or_insert((self.ref_q, state.position_rad));
+                    let u = ((now - self.phase_start_s) / UNLOAD_TIME_S).clamp(0.0, 1.0);
+                    let s = u * u * (3.0 - 2.0 * u);
+                    for i in 0..DOF {
+                        self.ref_q[i] = from[i] + (to[i] - from[i]) * s;
+                    }
+                    self.ref_qd = [0.0; DOF];
+                    if let Ok(pose) = self.robot.chain.forward(&self.ref_q) {
+                        self.ref_pose = pose;
+                    }
+                    if u >= 1.0 {
+                        self.unloading = false;
+                        self.opening_ramp = true;
+                        self.phase_start_s = now;
+                    }
+                } else if self.opening_ramp {
+                    // The jaw command opens linearly over half the gripper's time: the squeeze
+                    // on the part eases off before the fingers move.
+                    let u = ((now - self.phase_start_s) / (0.5 * self.cfg.gripper_time_s))
+                        .clamp(0.0, 1.0);
+                    let to = (self.held_opening_m + 0.004).min(FINGER_OPEN_M);
+                    self.gripper_m = to * u;
+                    if now - self.phase_start_s >= 1.5 * self.cfg.gripper_time_s {
+                        self.opening_ramp = false;
+                        self.pending = Pending::Retreat;
+                    }
+                } else if now - self.phase_start_s >= self.cfg.gripper_time_s {
                     self.pending = Pending::Retreat;
                 }
             }
@@ -1603,103 +1676,50 @@ impl Controller {
         let p = start_pose.translation.vector;
         let rot = start_pose.rotation.to_rotation_matrix();
         let remaining = self.cfg.max_steps.saturating_sub(self.steps_done).max(1);
-        let mut out = match self.cfg.policy {
-            Policy::FlowbotPp | Policy::ApOnly | Policy::OpenLoop => {
-                let icfg = self.policy_inference();
-                let inferred = infer(
-                    input.points,
-                    &pred.flow,
-                    &pred.projection,
-                    input.mask,
-                    kind,
-                    &icfg,
-                )
-                // The arm holding the part can hide it from the camera: with too few masked
-                // points keep following the last estimate (open loop for this segment).
-                .or_else(|e| match e {
-                    InferenceError::TooFewPoints { .. } => self.last_estimate().ok_or(e),
-                    e => Err(e),
-                });
-                let est = match inferred {
-                    Ok(e) => e,
-                    Err(e) => {
-                        let r = Reflex::PerceptionFailed { code: 2 };
-                        self.fault_now(r, now, e.to_string());
-                        return Err(r);
-                    }
-                };
-                let est = self.local_origin(&est, input, pred, &p);
-                let k_total = self.total_steps(kind);
-                let h = if self.cfg.policy == Policy::OpenLoop {
-                    k_total
-                } else {
-                    self.cfg.horizon_steps
-                };
-                let h = h.min(remaining).max(1);
-                let full = self.articulation_path(&est, &p, &rot, k_total.max(h));
-                (full[..=h].to_vec(), Some(est), h)
-            }
-            Policy::Flowbot3d | Policy::NormalDirection => {
-                // One step along the flow (or the surface normal) at the point nearest the grasp.
-                let near = (0..input.points.len())
-                    .filter(|&i| input.mask[i])
-                    .min_by(|&a, &b| {
-                        (Vector3::from(input.points[a]) - p)
-                            .norm()
-                            .total_cmp(&(Vector3::from(input.points[b]) - p).norm())
-                    });
-                let Some(i) = near else {
-                    let r = Reflex::PerceptionFailed { code: 4 };
-                    self.fault_now(r, now, "no masked point near the grasp".into());
-                    return Err(r);
-                };
-                let dir = if self.cfg.policy == Policy::Flowbot3d {
-                    Vector3::from(pred.flow[i]).try_normalize(1e-9)
-                } else {
-                    crate::planning::contact::surface_normal(
-                        input.points,
-                        input.mask,
-                        i,
-                        &Vector3::from(input.camera_position),
-                    )
-                };
-                let Some(dir) = dir else {
+        // FlowBot++ after a failed plan follows the flow at the grasp while the part is in
+        // view; hidden, it keeps following the last estimate's path.
+        let follow_flow = match self.cfg.policy {
+            Policy::Flowbot3d | Policy::NormalDirection => true,
+            Policy::FlowbotPp => self.following_flow && input.mask.iter().any(|m| *m),
+            Policy::ApOnly | Policy::OpenLoop => false,
+        };
+        let mut out = if follow_flow {
+            let normal = self.cfg.policy == Policy::NormalDirection;
+            self.flow_step(now, input, pred, kind, &p, &rot, normal)?
+        } else {
+            let icfg = self.policy_inference();
+            let inferred = infer(
+                input.points,
+                &pred.flow,
+                &pred.projection,
+                input.mask,
+                kind,
+                &icfg,
+            )
+            // The arm holding the part can hide it from the camera: with too few masked
+            // points keep following the last estimate (open loop for this segment).
+            .or_else(|e| match e {
+                InferenceError::TooFewPoints { .. } => self.last_estimate().ok_or(e),
+                e => Err(e),
+            });
+            let est = match inferred {
+                Ok(e) => e,
+                Err(e) => {
                     let r = Reflex::PerceptionFailed { code: 2 };
-                    self.fault_now(
-                        r,
-                        now,
-                        if self.cfg.policy == Policy::Flowbot3d {
-                            "zero flow at the grasp".into()
-                        } else {
-                            "no surface normal at the grasp".into()
-                        },
-                    );
+                    self.fault_now(r, now, e.to_string());
                     return Err(r);
-                };
-                let step = match kind {
-                    ArticulationType::Revolute => self.cfg.revolute_step_rad * 0.5,
-                    ArticulationType::Prismatic => self.cfg.prismatic_step_m,
-                };
-                let step_m = if kind == ArticulationType::Revolute {
-                    step.max(0.02)
-                } else {
-                    step
-                };
-                (
-                    vec![
-                        Waypoint {
-                            position: p,
-                            rotation: rot,
-                        },
-                        Waypoint {
-                            position: p + dir * step_m,
-                            rotation: rot,
-                        },
-                    ],
-                    None,
-                    1,
-                )
-            }
+                }
+            };
+            let est = self.local_origin(&est, input, pred, &p);
+            let k_total = self.total_steps(kind);
+            let h = if self.cfg.policy == Policy::OpenLoop {
+                k_total
+            } else {
+                self.cfg.horizon_steps
+            };
+            let h = h.min(remaining).max(1);
+            let full = self.articulation_path(&est, &p, &rot, k_total.max(h));
+            (full[..=h].to_vec(), Some(est), h)
         };
         // The segment starts at the reference, whatever pose it was planned from.
         if let Some(first) = out.0.first_mut() {
@@ -1707,6 +1727,81 @@ impl Controller {
             first.rotation = self.ref_pose.rotation.to_rotation_matrix();
         }
         Ok(out)
+    }
+
+    /// One step along the predicted flow (`normal`: the surface normal) at the masked point
+    /// nearest the grasp `p`, the orientation `rot` kept: FlowBot3D's (or Normal Direction's)
+    /// segment, and FlowBot++'s after a failed plan.
+    #[allow(clippy::too_many_arguments)]
+    fn flow_step(
+        &mut self,
+        now: f64,
+        input: &PerceptionInput<'_>,
+        pred: &Prediction,
+        kind: ArticulationType,
+        p: &Vector3<f64>,
+        rot: &nalgebra::Rotation3<f64>,
+        normal: bool,
+    ) -> Result<(Vec<Waypoint>, Option<ArticulationEstimate>, usize), Reflex> {
+        // One step along the flow (or the surface normal) at the point nearest the grasp.
+        let near = (0..input.points.len())
+            .filter(|&i| input.mask[i])
+            .min_by(|&a, &b| {
+                (Vector3::from(input.points[a]) - *p)
+                    .norm()
+                    .total_cmp(&(Vector3::from(input.points[b]) - *p).norm())
+            });
+        let Some(i) = near else {
+            let r = Reflex::PerceptionFailed { code: 4 };
+            self.fault_now(r, now, "no masked point near the grasp".into());
+            return Err(r);
+        };
+        let dir = if normal {
+            crate::planning::contact::surface_normal(
+                input.points,
+                input.mask,
+                i,
+                &Vector3::from(input.camera_position),
+            )
+        } else {
+            Vector3::from(pred.flow[i]).try_normalize(1e-9)
+        };
+        let Some(dir) = dir else {
+            let r = Reflex::PerceptionFailed { code: 2 };
+            self.fault_now(
+                r,
+                now,
+                if normal {
+                    "no surface normal at the grasp".into()
+                } else {
+                    "zero flow at the grasp".into()
+                },
+            );
+            return Err(r);
+        };
+        let step = match kind {
+            ArticulationType::Revolute => self.cfg.revolute_step_rad * 0.5,
+            ArticulationType::Prismatic => self.cfg.prismatic_step_m,
+        };
+        let step_m = if kind == ArticulationType::Revolute {
+            step.max(0.02)
+        } else {
+            step
+        };
+        Ok((
+            vec![
+                Waypoint {
+                    position: *p,
+                    rotation: *rot,
+                },
+                Waypoint {
+                    position: p + dir * step_m,
+                    rotation: *rot,
+                },
+            ],
+            None,
+            1,
+        ))
     }
 
     /// The longest of 3/4, 1/2 and 1/4 of the first step of `path` that can be tracked from
