@@ -16,6 +16,8 @@ struct Sample {
     since_s: f64,
     jaw_m: f64,
     gap_rad: f64,
+    /// The commanded joints [rad].
+    q_rad: [f64; 7],
 }
 
 struct Outcome {
@@ -32,6 +34,11 @@ struct Outcome {
 /// judge asks for the release), and from then on the part holds the arm still, joint 0 off the
 /// command by [`HELD_OFF_RAD`], until the jaws open.
 fn run(cfg: ControllerConfig) -> Outcome {
+    run_held(cfg, |q| q[0] += HELD_OFF_RAD)
+}
+
+/// As [`run`], with the held arm's joints made by `hold` from the command at the request.
+fn run_held(cfg: ControllerConfig, hold: impl Fn(&mut [f64; 7])) -> Outcome {
     let (mut ctrl, mut state) = common::started(cfg);
     let (pts, mask) = common::panel_with_handle();
     let mut perception = common::UniformSlide([-1.0, 0.0, 0.0]);
@@ -71,7 +78,7 @@ fn run(cfg: ControllerConfig) -> Outcome {
             if state.time_s - t0 > 1.0 && held.is_none() {
                 ctrl.request_release();
                 let mut q = cmd.position_rad;
-                q[0] += HELD_OFF_RAD;
+                hold(&mut q);
                 held = Some(q);
             }
         }
@@ -81,6 +88,7 @@ fn run(cfg: ControllerConfig) -> Outcome {
                 since_s: state.time_s - t0,
                 jaw_m: cmd.gripper_opening_m,
                 gap_rad: common::max_joint_gap(&cmd.position_rad, &state.position_rad),
+                q_rad: cmd.position_rad,
             });
         }
         if phase == Phase::Retreat && out.jaw_at_retreat_m.is_nan() {
@@ -164,4 +172,25 @@ fn when_the_task_is_done_without_unloading_expect_the_jaws_opened_at_once() {
     let first = o.release.first().expect("a release");
     assert!(first.jaw_m > 0.02, "jaw {} m", first.jaw_m);
     assert!(first.gap_rad > 0.5 * HELD_OFF_RAD);
+}
+
+#[test]
+fn when_the_part_holds_a_joint_past_its_limit_expect_the_unloaded_command_at_the_limit() {
+    // The wrist's last joint (the roll about the tool axis: no lever arm for the compliance's
+    // force), held 0.01 rad past its upper limit.
+    let max_rad = common::sawyer().limits.position_max_rad[6];
+    let o = run_held(ControllerConfig::default(), |q| q[6] = max_rad + 0.01);
+    // No position-limit reflex: the reference stops at the limit, where the jaws then open.
+    assert_eq!(o.status, TickStatus::Done);
+    assert!(o.release.iter().all(|s| s.q_rad[6] <= max_rad));
+    let opened = o
+        .release
+        .iter()
+        .find(|s| s.jaw_m > 0.0)
+        .expect("the jaws opened");
+    assert!(
+        (opened.q_rad[6] - max_rad).abs() < 1e-12,
+        "joint 6 at {}",
+        opened.q_rad[6]
+    );
 }

@@ -7,7 +7,7 @@ mod common;
 
 use flowbot_controller::articulation::ArticulationType;
 use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
-use flowbot_controller::runtime::{ControllerConfig, Phase, Reflex, TickStatus};
+use flowbot_controller::runtime::{ControllerConfig, Phase, Policy, Reflex, TickStatus};
 
 /// How long the part holds the arm still.
 #[derive(Clone, Copy, PartialEq)]
@@ -451,9 +451,12 @@ fn when_the_part_holds_the_arm_up_once_expect_a_stop_a_new_observation_and_the_t
 
 #[test]
 fn when_the_part_stays_blocked_expect_no_progress_after_the_last_recovery() {
+    // Planned segments (no steps along the flow after the first stall: those are checked
+    // below).
     let o = run(
         ControllerConfig {
             max_stall_recoveries: 2,
+            follow_flow_after_failure: false,
             ..Default::default()
         },
         Block::Forever,
@@ -468,6 +471,32 @@ fn when_the_part_stays_blocked_expect_no_progress_after_the_last_recovery() {
     // Each recovery observed again and planned a new segment.
     let replans = o.phases.iter().filter(|p| **p == Phase::Replan).count();
     assert!(replans >= 3, "phases {:?}", o.phases);
+}
+
+#[test]
+fn when_steps_along_the_flow_do_not_move_the_part_expect_stalls_counted_then_no_progress() {
+    // FlowBot3D moves one 2 cm step along the flow at a time: shorter than the no-progress
+    // error, so only the steps that fail to move the gripper show the stall.
+    let o = run(
+        ControllerConfig {
+            policy: Policy::Flowbot3d,
+            max_stall_recoveries: 2,
+            ..Default::default()
+        },
+        Block::Forever,
+    );
+    assert!(
+        matches!(o.status, TickStatus::Fault(Reflex::NoProgress { .. })),
+        "status {:?}, phases {:?}",
+        o.status,
+        o.phases
+    );
+    assert_eq!(o.recoveries, 2);
+    // Two steps are planned (the first blocked 0.2 s in); from then on the reference is a
+    // whole step ahead of the held arm, so every observation counts as a stuck step: three for
+    // each recovery and three for the fault, with no reach-end release on the way.
+    assert_eq!(o.segments.len(), 2, "segments {:?}", o.segments);
+    assert!(!o.phases.contains(&Phase::Release), "phases {:?}", o.phases);
 }
 
 #[test]

@@ -157,10 +157,10 @@ pub struct ControllerConfig {
     /// `flowbot-flowprojnet`, "Training variants": a kitchen pot whose closed lid the network
     /// calls hinged).
     pub revise_revolute_type_after_failure: bool,
-    /// FlowBot++ only: once a plan has failed (a stall recovered, or the part lost while
-    /// pulling), every later segment is one step along the predicted flow at the grasp,
-    /// re-observed after each step, as FlowBot3D moves (while the part is hidden, the last
-    /// estimate's path). An arc about a wrong axis, or a straight pull on a part that turns,
+    /// FlowBot++ and its AP-only ablation (which differ only in the Gram-Schmidt correction):
+    /// once a plan has failed (a stall recovered, or the part lost while pulling), every later
+    /// segment is one step along the predicted flow at the grasp, re-observed after each step,
+    /// as FlowBot3D moves (while the part is hidden, the last estimate's path). An arc about a wrong axis, or a straight pull on a part that turns,
     /// keeps failing; the flow at the grasp is the prediction's most local and most reliable
     /// part. On by default (top-level README, "Learned perception").
     pub follow_flow_after_failure: bool,

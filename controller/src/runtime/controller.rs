@@ -212,16 +212,22 @@ pub struct Controller {
     last_tracking_error_m: f64,
     /// The plan failed (a stall or a lost grasp) since the type was last checked.
     failed_since_type_check: bool,
-    /// FlowBot++ with `follow_flow_after_failure`: a plan failed, so every later segment is
-    /// one step along the flow at the grasp.
+    /// FlowBot++ or AP-only with `follow_flow_after_failure`: a plan failed, so every later
+    /// segment is one step along the flow at the grasp.
     following_flow: bool,
     /// Releasing with `unload_before_release`: the held reference is yielding to the measured
     /// arm and the jaws are still closed.
     unloading: bool,
     /// Releasing after unloading: the jaws are opening along a ramp.
     opening_ramp: bool,
-    /// Unloading: the reference joints it started from and the measured joints it moves to.
-    unload_from: Option<([f64; DOF], [f64; DOF])>,
+    /// Unloading: the reference joints it started from, the measured joints it moves to and
+    /// how long it takes [s].
+    unload_from: Option<([f64; DOF], [f64; DOF], f64)>,
+    /// The last segment was a step along the flow: the gripper's measured position when it was
+    /// planned and the step's target [m].
+    flow_step_from_to: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// Steps along the flow in a row that moved the gripper less than a quarter of the way.
+    flow_steps_stuck: usize,
     /// Per-replan log (appended outside the tick).
     pub replans: Vec<ReplanRecord>,
     fault: Option<FaultReport>,
@@ -235,7 +241,11 @@ const STOP_TIME_S: f64 = 0.8;
 const YIELD_TIME_CONSTANT_S: f64 = 0.1;
 /// Longest wait for the yielding reference to settle before the next observation is taken [s].
 const YIELD_SETTLE_MAX_S: f64 = 1.0;
-/// How long the held reference takes to move onto the measured arm before the final release [s].
+/// Steps along the flow in a row that each move the gripper less than a quarter of the way
+/// before they count as a stall.
+const STUCK_FLOW_STEPS: usize = 3;
+/// Shortest time the held reference takes to move onto the measured arm before the final
+/// release [s].
 const UNLOAD_TIME_S: f64 = 0.3;
 /// Joint gap below which the yielding reference counts as settled [rad].
 const YIELD_SETTLED_RAD: f64 = 0.01;
@@ -312,6 +322,8 @@ impl Controller {
             unloading: false,
             opening_ramp: false,
             unload_from: None,
+            flow_step_from_to: None,
+            flow_steps_stuck: 0,
             replans: Vec::new(),
             fault: None,
             peak_force_n: 0.0,
@@ -445,14 +457,16 @@ impl Controller {
 
     /// Record a failure (a stall, or the part lost) of the plan being executed, if the part was
     /// being moved: the type is checked again at the next observation, and with
-    /// `follow_flow_after_failure` a failed FlowBot++ plan turns every later segment into a
-    /// step along the flow at the grasp.
+    /// `follow_flow_after_failure` a failed FlowBot++ (or AP-only) plan turns every later
+    /// segment into a step along the flow at the grasp.
     fn note_failure_while_articulating(&mut self) {
         if !matches!(self.phase, Phase::Articulate | Phase::Replan) {
             return;
         }
         self.failed_since_type_check = true;
-        if self.cfg.follow_flow_after_failure && self.cfg.policy == Policy::FlowbotPp {
+        if self.cfg.follow_flow_after_failure
+            && matches!(self.cfg.policy, Policy::FlowbotPp | Policy::ApOnly)
+        {
             self.following_flow = true;
         }
     }
@@ -693,10 +707,26 @@ impl Controller {
                     // The reference moves smoothly from where it was to the arm's joints as
                     // measured at the first tick of the release (a fixed goal: chasing the
                     // measured arm would let it drift), then the jaws begin to open.
-                    let (from, to) = *self
-                        .unload_from
-                        .get_or_insert((self.ref_q, state.position_rad));
-                    let u = ((now - self.phase_start_s) / UNLOAD_TIME_S).clamp(0.0, 1.0);
+                    // A joint pushed past its limit (the plant's limits are soft) is followed
+                    // only up to the limit.
+                    let lim = &self.robot.limits;
+                    let measured: [f64; DOF] = std::array::from_fn(|i| {
+                        state.position_rad[i]
+                            .clamp(lim.position_min_rad[i], lim.position_max_rad[i])
+                    });
+                    let (from, to, duration_s) = *self.unload_from.get_or_insert_with(|| {
+                        // At least `UNLOAD_TIME_S`, and long enough that no joint moves faster
+                        // than half its velocity limit (the smoothstep's steepest slope is 1.5
+                        // times the mean).
+                        let duration_s = (0..DOF)
+                            .map(|i| {
+                                1.5 * (measured[i] - self.ref_q[i]).abs()
+                                    / (0.5 * lim.velocity_rad_s[i])
+                            })
+                            .fold(UNLOAD_TIME_S, f64::max);
+                        (self.ref_q, measured, duration_s)
+                    });
+                    let u = ((now - self.phase_start_s) / duration_s).clamp(0.0, 1.0);
                     let s = u * u * (3.0 - 2.0 * u);
                     for i in 0..DOF {
                         self.ref_q[i] = from[i] + (to[i] - from[i]) * s;
@@ -1350,6 +1380,9 @@ impl Controller {
         }
         self.regrasp_pending = false;
         self.reach_end_regrasp = false;
+        // A new grasp: no step along the flow to compare the next observation with.
+        self.flow_step_from_to = None;
+        self.flow_steps_stuck = 0;
         self.viewed_from_home = false;
         self.grasp_view_estimate = estimate.map(|e| (now, e));
         self.grasp = Some(g);
@@ -1676,12 +1709,14 @@ impl Controller {
         let p = start_pose.translation.vector;
         let rot = start_pose.rotation.to_rotation_matrix();
         let remaining = self.cfg.max_steps.saturating_sub(self.steps_done).max(1);
-        // FlowBot++ after a failed plan follows the flow at the grasp while the part is in
-        // view; hidden, it keeps following the last estimate's path.
+        // FlowBot++ (and its AP-only ablation) after a failed plan follows the flow at the
+        // grasp while the part is in view; hidden, it keeps following the last estimate's path.
         let follow_flow = match self.cfg.policy {
             Policy::Flowbot3d | Policy::NormalDirection => true,
-            Policy::FlowbotPp => self.following_flow && input.mask.iter().any(|m| *m),
-            Policy::ApOnly | Policy::OpenLoop => false,
+            Policy::FlowbotPp | Policy::ApOnly => {
+                self.following_flow && input.mask.iter().any(|m| *m)
+            }
+            Policy::OpenLoop => false,
         };
         let mut out = if follow_flow {
             let normal = self.cfg.policy == Policy::NormalDirection;
@@ -1731,7 +1766,7 @@ impl Controller {
 
     /// One step along the predicted flow (`normal`: the surface normal) at the masked point
     /// nearest the grasp `p`, the orientation `rot` kept: FlowBot3D's (or Normal Direction's)
-    /// segment, and FlowBot++'s after a failed plan.
+    /// segment, and FlowBot++'s (or AP-only's) after a failed plan.
     #[allow(clippy::too_many_arguments)]
     fn flow_step(
         &mut self,
@@ -1884,6 +1919,38 @@ impl Controller {
         }
     }
 
+    /// Count one step along the flow that moved the gripper `moved_m` of the `planned_m` to its
+    /// target: after [`STUCK_FLOW_STEPS`] in a row that each moved less than a quarter of the
+    /// way, a stall is recovered (the next step is planned from where the arm is, as every step
+    /// is) or, without recoveries left, the `no_progress` reflex.
+    fn count_flow_step(&mut self, now: f64, planned_m: f64, moved_m: f64) -> Result<(), Reflex> {
+        self.flow_steps_stuck = if moved_m < 0.25 * planned_m {
+            self.flow_steps_stuck + 1
+        } else {
+            0
+        };
+        if self.flow_steps_stuck < STUCK_FLOW_STEPS {
+            return Ok(());
+        }
+        self.flow_steps_stuck = 0;
+        if self.stall_recoveries_done < self.cfg.max_stall_recoveries {
+            self.stall_recoveries_done += 1;
+            return Ok(());
+        }
+        let r = Reflex::NoProgress {
+            error_m: planned_m - moved_m,
+        };
+        self.fault_now(
+            r,
+            now,
+            format!(
+                "{STUCK_FLOW_STEPS} steps along the flow in a row each moved the gripper less \
+                 than a quarter of the way"
+            ),
+        );
+        Err(r)
+    }
+
     fn plan_segment(
         &mut self,
         state: &JointState<DOF>,
@@ -1891,6 +1958,19 @@ impl Controller {
         pred: &Prediction,
     ) -> Result<(), Reflex> {
         let now = state.time_s;
+        let at = self
+            .robot
+            .chain
+            .forward(&state.position_rad)
+            .ok()
+            .map(|m| m.translation.vector);
+        // Steps along the flow are shorter than `no_progress_error_m`, so a part that does not
+        // move never trips the no-progress reflex while they are tracked: count the steps after
+        // which the gripper got less than a quarter of the way to the step's target instead.
+        if let (Some((from, to)), Some(at)) = (self.flow_step_from_to.take(), at) {
+            let (planned_m, moved_m) = ((to - from).norm(), (at - from).norm());
+            self.count_flow_step(now, planned_m, moved_m)?;
+        }
         let kind = self.kind_of(input, pred);
         let masked = input.mask.iter().filter(|m| **m).count();
         // The grasp is rigidly attached: plan from where the part holds the gripper (measured) or
@@ -1921,6 +2001,17 @@ impl Controller {
                 (planned, reach)
             }
         };
+        if estimate.is_none() && path.len() == 2 {
+            let left_m = (path[1].position - path[0].position).norm();
+            if left_m < 1e-3 {
+                // The arm lags the reference by the whole step along the flow: there is nothing
+                // to move toward. A stuck step; observe again.
+                self.count_flow_step(now, 1.0, 0.0)?;
+                self.pending = Pending::Observation;
+                self.phase_start_s = now;
+                return Ok(());
+            }
+        }
         if reach < 2 && self.steps_done > 0 && self.creeps_done < self.cfg.reach_creep_segments {
             // The full step is out of reach: creep toward the edge of reach with a shorter one
             // (a fraction of the first step; over one 5° step the chord is within 0.3 mm of the
@@ -1975,6 +2066,11 @@ impl Controller {
         }
         self.estimate = estimate.or(self.estimate);
         self.segment_steps = steps;
+        // A step along the flow (no estimate): where the gripper is and where the step goes.
+        self.flow_step_from_to = match (estimate, at, path.last()) {
+            (None, Some(at), Some(to)) => Some((at, to.position)),
+            _ => None,
+        };
         self.replans.push(ReplanRecord {
             time_s: now,
             phase: Phase::Replan,
