@@ -160,9 +160,10 @@ pub struct ControllerConfig {
     /// FlowBot++ and its AP-only ablation (which differ only in the Gram-Schmidt correction):
     /// once a plan has failed (a stall recovered, or the part lost while pulling), every later
     /// segment is one step along the predicted flow at the grasp, re-observed after each step,
-    /// as FlowBot3D moves (while the part is hidden, the last estimate's path). An arc about a wrong axis, or a straight pull on a part that turns,
-    /// keeps failing; the flow at the grasp is the prediction's most local and most reliable
-    /// part. On by default (top-level README, "Learned perception").
+    /// as FlowBot3D moves (while the part is hidden, the last estimate's path). An arc about a
+    /// wrong axis, or a straight pull on a part that turns, keeps failing; the flow at the grasp
+    /// is the prediction's most local and most reliable part. On by default (top-level README,
+    /// "The controller").
     pub follow_flow_after_failure: bool,
     /// At the end of the task (not when letting go for a new grasp), before the jaws let go:
     /// the held reference moves smoothly (0.3 s) onto the arm's joints as measured then, so the

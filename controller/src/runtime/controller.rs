@@ -215,14 +215,8 @@ pub struct Controller {
     /// FlowBot++ or AP-only with `follow_flow_after_failure`: a plan failed, so every later
     /// segment is one step along the flow at the grasp.
     following_flow: bool,
-    /// Releasing with `unload_before_release`: the held reference is yielding to the measured
-    /// arm and the jaws are still closed.
-    unloading: bool,
-    /// Releasing after unloading: the jaws are opening along a ramp.
-    opening_ramp: bool,
-    /// Unloading: the reference joints it started from, the measured joints it moves to and
-    /// how long it takes [s].
-    unload_from: Option<([f64; DOF], [f64; DOF], f64)>,
+    /// Where a release stands (`unload_before_release`).
+    release_stage: ReleaseStage,
     /// The last segment was a step along the flow: the gripper's measured position when it was
     /// planned and the step's target [m].
     flow_step_from_to: Option<(Vector3<f64>, Vector3<f64>)>,
@@ -232,6 +226,18 @@ pub struct Controller {
     pub replans: Vec<ReplanRecord>,
     fault: Option<FaultReport>,
     peak_force_n: f64,
+}
+
+/// The stages of a release with `unload_before_release` (`Open` also for a release without it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum ReleaseStage {
+    /// The jaws are commanded open (or about to be: no unloading).
+    Open,
+    /// Jaws closed, the held reference moving onto the measured arm: from the reference joints,
+    /// to the measured (limit-clamped) joints, over a duration [s]; none before the first tick.
+    Unload(Option<([f64; DOF], [f64; DOF], f64)>),
+    /// The jaw command opening along its ramp to a little wider than the held opening.
+    Ramp,
 }
 
 const FINGER_OPEN_M: f64 = 0.020833;
@@ -319,9 +325,7 @@ impl Controller {
             last_tracking_error_m: 0.0,
             failed_since_type_check: false,
             following_flow: false,
-            unloading: false,
-            opening_ramp: false,
-            unload_from: None,
+            release_stage: ReleaseStage::Open,
             flow_step_from_to: None,
             flow_steps_stuck: 0,
             replans: Vec::new(),
@@ -364,11 +368,11 @@ impl Controller {
         // Holding the part at the end of the task with `unload_before_release`: the jaws stay
         // closed while the held reference moves to where the arm is, so that the compliance's
         // stored force does not push the part back as they let go.
-        self.unloading = self.cfg.unload_before_release
-            && !self.regrasp_pending
-            && self.gripper_m < FINGER_OPEN_M;
-        self.unload_from = None;
-        if !self.unloading {
+        if self.cfg.unload_before_release && !self.regrasp_pending && self.gripper_m < FINGER_OPEN_M
+        {
+            self.release_stage = ReleaseStage::Unload(None);
+        } else {
+            self.release_stage = ReleaseStage::Open;
             self.gripper_m = FINGER_OPEN_M;
         }
     }
@@ -703,7 +707,7 @@ impl Controller {
                 }
             }
             Phase::Release => {
-                if self.unloading {
+                if let ReleaseStage::Unload(move_q) = &mut self.release_stage {
                     // The reference moves smoothly from where it was to the arm's joints as
                     // measured at the first tick of the release (a fixed goal: chasing the
                     // measured arm would let it drift), then the jaws begin to open.
@@ -714,7 +718,7 @@ impl Controller {
                         state.position_rad[i]
                             .clamp(lim.position_min_rad[i], lim.position_max_rad[i])
                     });
-                    let (from, to, duration_s) = *self.unload_from.get_or_insert_with(|| {
+                    let (from, to, duration_s) = *move_q.get_or_insert_with(|| {
                         // At least `UNLOAD_TIME_S`, and long enough that no joint moves faster
                         // than half its velocity limit (the smoothstep's steepest slope is 1.5
                         // times the mean).
@@ -736,11 +740,10 @@ impl Controller {
                         self.ref_pose = pose;
                     }
                     if u >= 1.0 {
-                        self.unloading = false;
-                        self.opening_ramp = true;
+                        self.release_stage = ReleaseStage::Ramp;
                         self.phase_start_s = now;
                     }
-                } else if self.opening_ramp {
+                } else if self.release_stage == ReleaseStage::Ramp {
                     // The jaw command opens linearly over half the gripper's time: the squeeze
                     // on the part eases off before the fingers move.
                     let u = ((now - self.phase_start_s) / (0.5 * self.cfg.gripper_time_s))
@@ -748,7 +751,7 @@ impl Controller {
                     let to = (self.held_opening_m + 0.004).min(FINGER_OPEN_M);
                     self.gripper_m = to * u;
                     if now - self.phase_start_s >= 1.5 * self.cfg.gripper_time_s {
-                        self.opening_ramp = false;
+                        self.release_stage = ReleaseStage::Open;
                         self.pending = Pending::Retreat;
                     }
                 } else if now - self.phase_start_s >= self.cfg.gripper_time_s {
