@@ -349,6 +349,17 @@ fn when_a_plan_stalls_with_follow_flow_expect_steps_along_the_flow_at_the_grasp(
     assert!(after.iter().all(|s| s.1), "segments {:?}", o.segments);
 }
 
+/// The run ended in the `no_progress` reflex after `recoveries` stalls recovered.
+fn assert_no_progress_after(o: &Outcome, recoveries: usize) {
+    assert!(
+        matches!(o.status, TickStatus::Fault(Reflex::NoProgress { .. })),
+        "status {:?}, phases {:?}",
+        o.status,
+        o.phases
+    );
+    assert_eq!(o.recoveries, recoveries);
+}
+
 /// Whether every plan in `kinds` was made with `kind`.
 fn all(kinds: &[Option<ArticulationType>], kind: ArticulationType) -> bool {
     kinds.iter().all(|k| *k == Some(kind))
@@ -461,13 +472,7 @@ fn when_the_part_stays_blocked_expect_no_progress_after_the_last_recovery() {
         },
         Block::Forever,
     );
-    assert!(
-        matches!(o.status, TickStatus::Fault(Reflex::NoProgress { .. })),
-        "status {:?}, phases {:?}",
-        o.status,
-        o.phases
-    );
-    assert_eq!(o.recoveries, 2);
+    assert_no_progress_after(&o, 2);
     // Each recovery observed again and planned a new segment.
     let replans = o.phases.iter().filter(|p| **p == Phase::Replan).count();
     assert!(replans >= 3, "phases {:?}", o.phases);
@@ -485,13 +490,7 @@ fn when_steps_along_the_flow_do_not_move_the_part_expect_stalls_counted_then_no_
         },
         Block::Forever,
     );
-    assert!(
-        matches!(o.status, TickStatus::Fault(Reflex::NoProgress { .. })),
-        "status {:?}, phases {:?}",
-        o.status,
-        o.phases
-    );
-    assert_eq!(o.recoveries, 2);
+    assert_no_progress_after(&o, 2);
     // Two steps are planned (the first blocked 0.2 s in); from then on the reference is a
     // whole step ahead of the held arm, so every observation counts as a stuck step: three for
     // each recovery and three for the fault, with no reach-end release on the way.

@@ -713,22 +713,21 @@ impl Controller {
                     // measured arm would let it drift), then the jaws begin to open.
                     // A joint pushed past its limit (the plant's limits are soft) is followed
                     // only up to the limit.
-                    let lim = &self.robot.limits;
-                    let measured: [f64; DOF] = std::array::from_fn(|i| {
-                        state.position_rad[i]
-                            .clamp(lim.position_min_rad[i], lim.position_max_rad[i])
-                    });
+                    let (lim, ref_q) = (&self.robot.limits, self.ref_q);
                     let (from, to, duration_s) = *move_q.get_or_insert_with(|| {
+                        let measured: [f64; DOF] = std::array::from_fn(|i| {
+                            state.position_rad[i]
+                                .clamp(lim.position_min_rad[i], lim.position_max_rad[i])
+                        });
                         // At least `UNLOAD_TIME_S`, and long enough that no joint moves faster
                         // than half its velocity limit (the smoothstep's steepest slope is 1.5
                         // times the mean).
                         let duration_s = (0..DOF)
                             .map(|i| {
-                                1.5 * (measured[i] - self.ref_q[i]).abs()
-                                    / (0.5 * lim.velocity_rad_s[i])
+                                1.5 * (measured[i] - ref_q[i]).abs() / (0.5 * lim.velocity_rad_s[i])
                             })
                             .fold(UNLOAD_TIME_S, f64::max);
-                        (self.ref_q, measured, duration_s)
+                        (ref_q, measured, duration_s)
                     });
                     let u = ((now - self.phase_start_s) / duration_s).clamp(0.0, 1.0);
                     let s = u * u * (3.0 - 2.0 * u);
