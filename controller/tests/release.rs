@@ -28,17 +28,21 @@ struct Outcome {
     jaw_at_done_m: f64,
     /// Opening measured while the part was held [m].
     held_opening_m: f64,
+    /// New grasps the controller started.
+    regrasps: usize,
 }
 
 /// Pull a drawer along −x; 1 s into the articulation the task counts as done (the benchmark's
 /// judge asks for the release), and from then on the part holds the arm still, joint 0 off the
 /// command by [`HELD_OFF_RAD`], until the jaws open.
 fn run(cfg: ControllerConfig) -> Outcome {
-    run_held(cfg, |q| q[0] += HELD_OFF_RAD)
+    run_held(cfg, |q| q[0] += HELD_OFF_RAD, 0.0)
 }
 
-/// As [`run`], with the held arm's joints made by `hold` from the command at the request.
-fn run_held(cfg: ControllerConfig, hold: impl Fn(&mut [f64; 7])) -> Outcome {
+/// As [`run`], with the held arm's joints made by `hold` from the command at the request, and
+/// the jaws measured `jaw_drift_m` wider than they held the part from then on (a part twisted
+/// in the grasp at its stop pushes them apart).
+fn run_held(cfg: ControllerConfig, hold: impl Fn(&mut [f64; 7]), jaw_drift_m: f64) -> Outcome {
     let (mut ctrl, mut state) = common::started(cfg);
     let (pts, mask) = common::panel_with_handle();
     let mut perception = common::UniformSlide([-1.0, 0.0, 0.0]);
@@ -52,6 +56,7 @@ fn run_held(cfg: ControllerConfig, hold: impl Fn(&mut [f64; 7])) -> Outcome {
         jaw_at_retreat_m: f64::NAN,
         jaw_at_done_m: f64::NAN,
         held_opening_m: f64::NAN,
+        regrasps: 0,
     };
     for _ in 0..200_000 {
         let (cmd, status, phase) = common::tick_recording(&mut ctrl, &state, &mut phases);
@@ -72,7 +77,7 @@ fn run_held(cfg: ControllerConfig, hold: impl Fn(&mut [f64; 7])) -> Outcome {
             }
             TickStatus::Running => {}
         }
-        if phase == Phase::Articulate {
+        if phase == Phase::Articulate && held.is_none() {
             out.held_opening_m = state.gripper_opening_m;
             let t0 = *articulating_since.get_or_insert(state.time_s);
             if state.time_s - t0 > 1.0 && held.is_none() {
@@ -100,11 +105,13 @@ fn run_held(cfg: ControllerConfig, hold: impl Fn(&mut [f64; 7])) -> Outcome {
                 state.time_s += 1e-3;
                 state.position_rad = q;
                 state.velocity_rad_s = [0.0; 7];
-                state.gripper_opening_m = cmd.gripper_opening_m.max(out.held_opening_m);
+                state.gripper_opening_m =
+                    cmd.gripper_opening_m.max(out.held_opening_m + jaw_drift_m);
             }
             _ => common::track_perfectly(&mut state, &cmd),
         }
     }
+    out.regrasps = ctrl.regrasps_done();
     out
 }
 
@@ -179,7 +186,7 @@ fn when_the_part_holds_a_joint_past_its_limit_expect_the_unloaded_command_at_the
     // The wrist's last joint (the roll about the tool axis: no lever arm for the compliance's
     // force), held 0.01 rad past its upper limit.
     let max_rad = common::sawyer().limits.position_max_rad[6];
-    let o = run_held(ControllerConfig::default(), |q| q[6] = max_rad + 0.01);
+    let o = run_held(ControllerConfig::default(), |q| q[6] = max_rad + 0.01, 0.0);
     // No position-limit reflex: the reference stops at the limit, where the jaws then open.
     assert_eq!(o.status, TickStatus::Done);
     assert!(o.release.iter().all(|s| s.q_rad[6] <= max_rad));
@@ -193,4 +200,23 @@ fn when_the_part_holds_a_joint_past_its_limit_expect_the_unloaded_command_at_the
         "joint 6 at {}",
         opened.q_rad[6]
     );
+}
+
+#[test]
+fn when_the_jaws_widen_after_the_release_is_requested_expect_no_regrasp_and_an_unloaded_release() {
+    let cfg = ControllerConfig::default();
+    // Wider than the slip that starts a new grasp while the part is still being moved.
+    let drift_m = 1.5 * cfg.grasp_slip_m;
+    let o = run_held(cfg, |q| q[0] += HELD_OFF_RAD, drift_m);
+    assert_eq!(o.status, TickStatus::Done);
+    assert_eq!(o.regrasps, 0, "a new grasp was started");
+    // The release that ends the task unloads before the jaws open.
+    assert!(o.release[0].gap_rad > 0.5 * HELD_OFF_RAD);
+    let opened = o
+        .release
+        .iter()
+        .find(|s| s.jaw_m > 0.0)
+        .expect("the jaws opened");
+    assert!(opened.since_s >= 0.3, "opened after {} s", opened.since_s);
+    assert!(opened.gap_rad < 1e-9, "gap {} rad", opened.gap_rad);
 }

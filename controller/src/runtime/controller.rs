@@ -368,8 +368,10 @@ impl Controller {
         // Holding the part at the end of the task with `unload_before_release`: the jaws stay
         // closed while the held reference moves to where the arm is, so that the compliance's
         // stored force does not push the part back as they let go.
-        if self.cfg.unload_before_release && !self.regrasp_pending && self.gripper_m < FINGER_OPEN_M
-        {
+        // A release requested while a regrasp was pending still ends the task (the retreat is
+        // followed by `Done`), so it unloads too.
+        let ends_task = !self.regrasp_pending || self.release_requested;
+        if self.cfg.unload_before_release && ends_task && self.gripper_m < FINGER_OPEN_M {
             self.release_stage = ReleaseStage::Unload(None);
         } else {
             self.release_stage = ReleaseStage::Open;
@@ -782,8 +784,12 @@ impl Controller {
         }
         // Grasp monitoring while holding.
         // The jaws close further when the part slips out, and open when the gripper lets go.
+        // Once the release is requested the part is where the task wants it: a change of the
+        // jaws' opening (a part twisted in the grasp at its stop) no longer starts a regrasp,
+        // and the release that follows unloads the arm before the jaws open.
         if matches!(self.phase, Phase::Articulate | Phase::Replan)
             && !self.regrasp_pending
+            && !self.release_requested
             && (state.gripper_opening_m < self.cfg.grasp_min_opening_m
                 || (state.gripper_opening_m - self.held_opening_m).abs() > self.cfg.grasp_slip_m)
             && !self.try_regrasp(now)
