@@ -87,6 +87,13 @@ pub struct TrainCmd {
     /// Classifier cross-entropy weight.
     #[arg(long, default_value_t = 0.1)]
     class_weight: f32,
+    /// Times each cloud of a nearly closed part (`--closed-max-fraction`) appears in an epoch
+    /// (1: once, as every other cloud): the views every episode starts from.
+    #[arg(long, default_value_t = 1, value_parser = parse_closed_repeat)]
+    closed_repeat: usize,
+    /// Opening up to which a cloud counts as nearly closed [fraction of the joint range].
+    #[arg(long, default_value_t = 0.1, value_parser = parse_closed_fraction)]
+    closed_max_fraction: f32,
 }
 
 impl TrainCmd {
@@ -137,6 +144,8 @@ impl TrainCmd {
             },
             off_part_weight: self.off_part_weight,
             class_weight: self.class_weight,
+            closed_repeat: self.closed_repeat,
+            closed_max_fraction: self.closed_max_fraction,
             progress: true,
         };
         let record = run(&opts)?;
@@ -200,6 +209,22 @@ fn parse_axis_stretch(s: &str) -> Result<f32, String> {
     number_in("--max-axis-stretch", s, 1.0..=2.0)
 }
 
+/// `--closed-repeat`: a whole number in [1, 10].
+fn parse_closed_repeat(s: &str) -> Result<usize, String> {
+    let v: usize = s
+        .parse()
+        .map_err(|e| format!("--closed-repeat: {s:?} is not a whole number ({e})"))?;
+    if !(1..=10).contains(&v) {
+        return Err(format!("--closed-repeat: {v} is outside [1, 10]"));
+    }
+    Ok(v)
+}
+
+/// `--closed-max-fraction`: a fraction in [0, 1].
+fn parse_closed_fraction(s: &str) -> Result<f32, String> {
+    number_in("--closed-max-fraction", s, 0.0..=1.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -227,5 +252,15 @@ mod tests {
         assert_eq!(parse_axis_stretch("1.5"), Ok(1.5));
         assert_eq!(parse_tilt_deg("90"), Ok(90.0));
         assert_eq!(parse_tilt_probability("0.5"), Ok(0.5));
+        let e = parse_closed_repeat("0").unwrap_err();
+        assert!(
+            e.contains("--closed-repeat") && e.contains("[1, 10]"),
+            "{e}"
+        );
+        let e = parse_closed_repeat("2.5").unwrap_err();
+        assert!(e.contains("not a whole number"), "{e}");
+        let e = parse_closed_fraction("1.5").unwrap_err();
+        assert!(e.contains("--closed-max-fraction"), "{e}");
+        assert_eq!(parse_closed_repeat("3"), Ok(3));
     }
 }

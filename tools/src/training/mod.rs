@@ -76,6 +76,11 @@ pub struct TrainOptions {
     pub off_part_weight: f32,
     /// Classifier weight λ.
     pub class_weight: f32,
+    /// Times each training cloud of a nearly closed part appears in an epoch (1: once, as every
+    /// other cloud).
+    pub closed_repeat: usize,
+    /// Opening (fraction of the joint range) up to which a cloud counts as nearly closed.
+    pub closed_max_fraction: f32,
     /// Show a progress bar.
     pub progress: bool,
 }
@@ -144,20 +149,43 @@ fn evenly_spaced<T>(v: &[T], max: usize) -> Vec<&T> {
     (0..max).map(|i| &v[i * v.len() / max]).collect()
 }
 
-/// The permutation of epoch `epoch` (a pure function of seed and epoch, so a resumed run sees
-/// the same order).
-fn epoch_order(len: usize, seed: u64, epoch: usize) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..len).collect();
+/// How often each training cloud appears in an epoch: `closed_repeat` times for a cloud whose
+/// part is opened by at most `closed_max_fraction` of its range (the views every episode starts
+/// from), once for the others. `fractions` empty: every cloud once.
+fn repeats(
+    fractions: &[f32],
+    len: usize,
+    closed_repeat: usize,
+    closed_max_fraction: f32,
+) -> Vec<usize> {
+    (0..len)
+        .map(|i| match fractions.get(i) {
+            Some(f) if *f <= closed_max_fraction => closed_repeat.max(1),
+            _ => 1,
+        })
+        .collect()
+}
+
+/// The order of epoch `epoch`: every cloud index `repeat[i]` times, shuffled (a pure function
+/// of seed, epoch and repeats, so a resumed run sees the same order).
+fn epoch_order(repeat: &[usize], seed: u64, epoch: usize) -> Vec<usize> {
+    let mut order: Vec<usize> = repeat
+        .iter()
+        .enumerate()
+        .flat_map(|(i, r)| std::iter::repeat_n(i, *r))
+        .collect();
     let mut rng =
         ChaCha8Rng::seed_from_u64(seed ^ (0x9E37_79B9_7F4A_7C15u64.wrapping_mul(epoch as u64 + 1)));
     order.shuffle(&mut rng);
     order
 }
 
-/// Train on the clouds given (the dataset-free core of [`run`]).
+/// Train on the clouds given (the dataset-free core of [`run`]); `train_fractions` gives each
+/// training cloud's opening (empty: unknown, no cloud counts as nearly closed).
 pub fn train_on(
     opts: &TrainOptions,
     train: &[LabelledCloud],
+    train_fractions: &[f32],
     val: &[LabelledCloud],
     index: data::IndexSummary,
 ) -> Result<TrainRecord> {
@@ -170,6 +198,29 @@ pub fn train_on(
     if opts.batch == 0 || opts.epochs == 0 {
         bail!("--batch and --epochs must be positive");
     }
+    if opts.closed_repeat == 0 {
+        bail!("--closed-repeat must be at least 1 (1: every cloud once)");
+    }
+    if !(0.0..=1.0).contains(&opts.closed_max_fraction) {
+        bail!(
+            "--closed-max-fraction must be in [0, 1], got {}",
+            opts.closed_max_fraction
+        );
+    }
+    if !train_fractions.is_empty() && train_fractions.len() != train.len() {
+        bail!(
+            "{} openings for {} training clouds",
+            train_fractions.len(),
+            train.len()
+        );
+    }
+    let repeat = repeats(
+        train_fractions,
+        train.len(),
+        opts.closed_repeat,
+        opts.closed_max_fraction,
+    );
+    let epoch_len: usize = repeat.iter().sum();
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("creating {}", opts.out.display()))?;
     let cfg = opts.model.clone();
@@ -214,7 +265,7 @@ pub fn train_on(
             ),
         }
     }
-    let per_epoch = train.len().div_ceil(opts.batch);
+    let per_epoch = epoch_len.div_ceil(opts.batch);
     let total = per_epoch * opts.epochs;
     let val_set = evenly_spaced(val, opts.val_max);
     let bar = if opts.progress {
@@ -235,7 +286,7 @@ pub fn train_on(
     let mut lr = opts.lr;
     while state.epoch < opts.epochs && !stopped_by_budget {
         let epoch = state.epoch;
-        let order = epoch_order(train.len(), opts.seed, epoch);
+        let order = epoch_order(&repeat, opts.seed, epoch);
         let mut losses = Vec::new();
         let batches: Vec<&[usize]> = order.chunks(opts.batch).collect();
         let mut b = state.batch_in_epoch;
@@ -339,6 +390,9 @@ pub fn train_on(
             max_minutes: opts.max_minutes,
             threads: opts.threads,
             resumed,
+            closed_repeat: opts.closed_repeat,
+            closed_max_fraction: opts.closed_max_fraction,
+            epoch_clouds: epoch_len,
         },
         epochs: state.epochs.clone(),
         steps: state.step,
@@ -372,7 +426,13 @@ pub fn run(opts: &TrainOptions) -> Result<TrainRecord> {
         val = val.clouds.len(),
         "dataset loaded"
     );
-    train_on(&opts, &train.clouds, &val.clouds, data::summary(&index))
+    train_on(
+        &opts,
+        &train.clouds,
+        &train.joint_fractions,
+        &val.clouds,
+        data::summary(&index),
+    )
 }
 
 #[cfg(test)]
@@ -465,6 +525,8 @@ mod tests {
             weighting: PointWeighting::PartNormalised,
             off_part_weight: 0.1,
             class_weight: 0.1,
+            closed_repeat: 1,
+            closed_max_fraction: 0.1,
             progress: false,
         };
         let rec = run(&opts).unwrap();
@@ -495,6 +557,36 @@ mod tests {
         assert!(rec.stopped_by_budget);
         assert_eq!(rec.steps, 0);
         assert!(opts.out.join(WEIGHTS_FILE).exists());
+        // Nearly closed clouds repeated: every sample of this dataset is half open (0.5), so
+        // with the bound at 0.5 each of the 6 appears twice: 12 clouds, 3 batches of 4.
+        opts.max_minutes = None;
+        opts.epochs = 1;
+        opts.closed_repeat = 2;
+        opts.closed_max_fraction = 0.5;
+        opts.out = dir.join("out-closed");
+        let rec = run(&opts).unwrap();
+        assert_eq!(rec.steps, 3);
+        assert_eq!(rec.options.epoch_clouds, 12);
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn when_closed_clouds_are_repeated_expect_each_the_given_times_in_every_epoch_order() {
+        let fractions = [0.0, 0.3, 0.05, 0.1, 0.9];
+        let r = repeats(&fractions, fractions.len(), 3, 0.1);
+        assert_eq!(r, [3, 1, 3, 3, 1]);
+        for epoch in 0..3 {
+            let order = epoch_order(&r, 7, epoch);
+            assert_eq!(order.len(), 11);
+            for (i, n) in r.iter().enumerate() {
+                assert_eq!(order.iter().filter(|j| **j == i).count(), *n, "cloud {i}");
+            }
+            // A pure function of seed and epoch.
+            assert_eq!(order, epoch_order(&r, 7, epoch));
+        }
+        assert_ne!(epoch_order(&r, 7, 0), epoch_order(&r, 7, 1));
+        // Without openings (or with a repeat of 1) every cloud appears once.
+        assert_eq!(repeats(&[], 4, 3, 0.1), [1, 1, 1, 1]);
+        assert_eq!(repeats(&fractions, 5, 1, 0.1), [1; 5]);
     }
 }

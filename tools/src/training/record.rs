@@ -47,6 +47,12 @@ pub struct OptionsRecord {
     pub threads: usize,
     /// Resumed from a checkpoint.
     pub resumed: bool,
+    /// Times each nearly closed training cloud appears in an epoch.
+    pub closed_repeat: usize,
+    /// Opening up to which a cloud counts as nearly closed [fraction of the range].
+    pub closed_max_fraction: f32,
+    /// Clouds drawn in one epoch (repeats counted).
+    pub epoch_clouds: usize,
 }
 
 /// The whole record.
