@@ -514,3 +514,61 @@ fn when_no_stall_recovery_is_allowed_expect_no_progress_at_the_first_stall() {
     );
     assert_eq!(o.recoveries, 0);
 }
+
+/// A hinge 20 m to the side of the panel (a far-off projection; the flow along −x): the first
+/// 5° arc would move the grasp by 1.7 m, out of the arm's reach.
+struct FarHinge;
+
+impl Perception for FarHinge {
+    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
+        Ok(Prediction {
+            flow: vec![[-1.0, 0.0, 0.0]; input.points.len()],
+            projection: vec![[0.0, 20.0, 0.0]; input.points.len()],
+            kind: Some(ArticulationType::Revolute),
+        })
+    }
+    fn name(&self) -> &str {
+        "far_hinge"
+    }
+}
+
+#[test]
+fn when_the_first_segment_is_out_of_reach_with_follow_flow_expect_steps_along_the_flow() {
+    let o = run_with(ControllerConfig::default(), Block::Never, &mut FarHinge);
+    assert_eq!(o.status, TickStatus::Done, "phases {:?}", o.phases);
+    // No segment followed the estimate: the first one, and every later one, is a step along
+    // the flow at the grasp, and the steps moved the grasp along −x.
+    assert!(o.segments.len() >= 2, "segments {:?}", o.segments);
+    assert!(o.segments.iter().all(|s| !s.1), "segments {:?}", o.segments);
+    assert!(
+        o.segments[1].2[0] < o.segments[0].2[0] - 0.01,
+        "segments {:?}",
+        o.segments
+    );
+    // Off, and for FlowBot3D's policy unchanged: the first segment out of reach is a fault
+    // without the option, and FlowBot3D steps along the flow from the start anyway.
+    let o = run_with(
+        ControllerConfig {
+            follow_flow_after_failure: false,
+            ..Default::default()
+        },
+        Block::Never,
+        &mut FarHinge,
+    );
+    assert!(
+        matches!(o.status, TickStatus::Fault(Reflex::Unreachable { .. })),
+        "status {:?}",
+        o.status
+    );
+    assert!(o.segments.is_empty(), "segments {:?}", o.segments);
+    let o = run_with(
+        ControllerConfig {
+            policy: Policy::Flowbot3d,
+            ..Default::default()
+        },
+        Block::Never,
+        &mut FarHinge,
+    );
+    assert_eq!(o.status, TickStatus::Done, "phases {:?}", o.phases);
+    assert!(o.segments.iter().all(|s| !s.1), "segments {:?}", o.segments);
+}

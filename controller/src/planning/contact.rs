@@ -32,6 +32,12 @@ pub struct ContactConfig {
     /// Candidates whose flow magnitude is at least this fraction of the largest count as equally
     /// good for the motion; the contact is taken among them nearest their centroid.
     pub strong_flow_fraction: f64,
+    /// Push an edge contact whose flow runs into the observed surface ([`as_push`]) instead of
+    /// trying to pinch it.
+    pub push_into_surface: bool,
+    /// Least cosine between the contact's flow and the approach (into the surface) that makes an
+    /// edge contact a push.
+    pub push_min_cos: f64,
 }
 
 impl Default for ContactConfig {
@@ -43,6 +49,8 @@ impl Default for ContactConfig {
             edge_band_m: 0.02,
             grasp_depth_m: 0.008,
             strong_flow_fraction: 0.95,
+            push_into_surface: true,
+            push_min_cos: 0.5,
         }
     }
 }
@@ -55,6 +63,8 @@ pub enum GraspFeature {
     Handle,
     /// The part's edge.
     Edge,
+    /// No pinch: the closed fingertips push on the surface, whose flow runs away from them.
+    Push,
 }
 
 /// A selected contact with its grasp frame.
@@ -81,6 +91,33 @@ impl GraspCandidate {
     pub fn rotation(&self) -> Rotation3<f64> {
         let x = self.jaw.cross(&self.approach);
         Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, self.jaw, self.approach]))
+    }
+}
+
+/// How far the fingertips reach beyond the grasp site along the approach [m]: in
+/// `robots/sawyer/sawyer.xml` the finger boxes end 0.0975 m from the gripper base (body at
+/// 0.02 m, box centre 0.04 m, half-length 0.0375 m) and the grasp site is at 0.0825 m.
+pub const FINGERTIP_BEYOND_SITE_M: f64 = 0.015;
+
+/// An edge contact whose flow runs into the observed surface (cosine with the approach at least
+/// `push_min_cos`; a door opened so far that the camera sees the face moving away from it): the
+/// jaws, which close across the approach, cannot reach around the panel there, so with
+/// `push_into_surface` the contact becomes a push. The grasp site stops
+/// [`FINGERTIP_BEYOND_SITE_M`] short of the observed contact, so that the closed fingertips
+/// touch it, and the articulation that follows pushes the surface along its flow. Any other
+/// candidate is returned unchanged.
+pub fn as_push(g: &GraspCandidate, cfg: &ContactConfig) -> GraspCandidate {
+    let into = g
+        .flow
+        .try_normalize(1e-9)
+        .is_some_and(|f| f.dot(&g.approach) >= cfg.push_min_cos);
+    if !cfg.push_into_surface || g.feature != GraspFeature::Edge || !into {
+        return *g;
+    }
+    GraspCandidate {
+        grasp_point: g.contact - g.approach * FINGERTIP_BEYOND_SITE_M,
+        feature: GraspFeature::Push,
+        ..*g
     }
 }
 

@@ -7,6 +7,7 @@ pub mod trajectory;
 
 pub use clearance::{ArmModel, BodySphere, LinkSphere, SAWYER_ARM, SAWYER_GRIPPER, clear_prefix};
 pub use contact::{
-    ContactConfig, ContactError, GraspCandidate, select_contact, select_contact_with_hint,
+    ContactConfig, ContactError, FINGERTIP_BEYOND_SITE_M, GraspCandidate, GraspFeature, as_push,
+    select_contact, select_contact_with_hint,
 };
 pub use trajectory::{Waypoint, prismatic_trajectory, revolute_trajectory, rodrigues};

@@ -372,6 +372,14 @@ impl ControllerConfig {
                 reason: "must be a fraction within (0, 1]",
             });
         }
+        let c = self.contact.push_min_cos;
+        if !(c.is_finite() && (0.0..=1.0).contains(&c)) {
+            return Err(ConfigError {
+                field: "contact.push_min_cos",
+                value: c,
+                reason: "must be a cosine within 0 … 1",
+            });
+        }
         for (field, v) in [
             ("free_motion.velocity", self.free_motion.velocity),
             ("free_motion.acceleration", self.free_motion.acceleration),

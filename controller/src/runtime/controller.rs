@@ -19,8 +19,8 @@ use crate::motion::{
 };
 use crate::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
 use crate::planning::{
-    ArmModel, GraspCandidate, SAWYER_ARM, SAWYER_GRIPPER, Waypoint, clear_prefix,
-    prismatic_trajectory, revolute_trajectory, select_contact_with_hint,
+    ArmModel, GraspCandidate, GraspFeature, SAWYER_ARM, SAWYER_GRIPPER, Waypoint, as_push,
+    clear_prefix, prismatic_trajectory, revolute_trajectory, select_contact_with_hint,
 };
 use crate::plant::{CommandMode, JointCommand, JointState};
 use crate::robot::RobotDescription;
@@ -217,6 +217,8 @@ pub struct Controller {
     following_flow: bool,
     /// Where a release stands (`unload_before_release`).
     release_stage: ReleaseStage,
+    /// The current contact is a push ([`GraspFeature::Push`]): the jaws closed, nothing held.
+    pushing: bool,
     /// The last segment was a step along the flow: the gripper's measured position when it was
     /// planned and the step's target [m].
     flow_step_from_to: Option<(Vector3<f64>, Vector3<f64>)>,
@@ -326,6 +328,7 @@ impl Controller {
             failed_since_type_check: false,
             following_flow: false,
             release_stage: ReleaseStage::Open,
+            pushing: false,
             flow_step_from_to: None,
             flow_steps_stuck: 0,
             replans: Vec::new(),
@@ -475,6 +478,23 @@ impl Controller {
         {
             self.following_flow = true;
         }
+    }
+
+    /// The first segment of the estimate cannot be executed (out of reach, or not
+    /// time-parameterisable within the joint limits): with `follow_flow_after_failure`, FlowBot++
+    /// (or AP-only) counts it as a failed plan and steps along the flow at the grasp from then on
+    /// (true; the caller plans again from the same observation). False when the flow is already followed, the option is
+    /// off, another policy runs, or the part is not in view.
+    fn fall_back_to_flow(&mut self, input: &PerceptionInput<'_>) -> bool {
+        if self.following_flow
+            || !self.cfg.follow_flow_after_failure
+            || !matches!(self.cfg.policy, Policy::FlowbotPp | Policy::ApOnly)
+            || !input.mask.iter().any(|m| *m)
+        {
+            return false;
+        }
+        self.following_flow = true;
+        true
     }
 
     /// A lost grasp: recover it if attempts are left (true), else the caller faults (false).
@@ -691,7 +711,8 @@ impl Controller {
             }
             Phase::Grasp => {
                 if now - self.phase_start_s >= self.cfg.gripper_time_s {
-                    if state.gripper_opening_m >= self.cfg.grasp_min_opening_m {
+                    // A push holds nothing between the jaws: there is no grasp to check.
+                    if self.pushing || state.gripper_opening_m >= self.cfg.grasp_min_opening_m {
                         self.held_opening_m = state.gripper_opening_m;
                         self.phase = Phase::Replan;
                         self.pending = Pending::Observation;
@@ -790,6 +811,7 @@ impl Controller {
         if matches!(self.phase, Phase::Articulate | Phase::Replan)
             && !self.regrasp_pending
             && !self.release_requested
+            && !self.pushing
             && (state.gripper_opening_m < self.cfg.grasp_min_opening_m
                 || (state.gripper_opening_m - self.held_opening_m).abs() > self.cfg.grasp_slip_m)
             && !self.try_regrasp(now)
@@ -1222,6 +1244,8 @@ impl Controller {
                 return Err(r);
             }
         };
+        // An edge whose flow runs into the surface is pushed, not pinched.
+        let grasp = as_push(&grasp, &self.cfg.contact);
         let estimate = estimate.map(|e| self.local_origin(&e, input, pred, &grasp.grasp_point));
         // Seeds for the pre-grasp IK: current, named poses, a spread over the ranges.
         let mut seeds: Vec<[f64; DOF]> = vec![state.position_rad];
@@ -1270,17 +1294,16 @@ impl Controller {
         // off the vertical approach: lifted from above, the wrist would have to follow the
         // handle up and over the hinge.
         let lid_like = grasp.approach.z.abs() > 0.7;
-        let yaws: &[f64] = if grasp.feature == crate::planning::contact::GraspFeature::Handle
-            && kind == ArticulationType::Revolute
-        {
-            if lid_like {
-                &[0.0, 0.3, -0.3, 0.6, -0.6, 0.9, -0.9, 1.2, -1.2, 1.5, -1.5]
+        let yaws: &[f64] =
+            if grasp.feature == GraspFeature::Handle && kind == ArticulationType::Revolute {
+                if lid_like {
+                    &[0.0, 0.3, -0.3, 0.6, -0.6, 0.9, -0.9, 1.2, -1.2, 1.5, -1.5]
+                } else {
+                    &[0.0, 0.3, -0.3, 0.6, -0.6]
+                }
             } else {
-                &[0.0, 0.3, -0.3, 0.6, -0.6]
-            }
-        } else {
-            &[0.0]
-        };
+                &[0.0]
+            };
         let candidates: Vec<(bool, f64)> = [false, true]
             .iter()
             .flat_map(|f| yaws.iter().map(move |y| (*f, *y)))
@@ -1394,6 +1417,7 @@ impl Controller {
         self.viewed_from_home = false;
         self.grasp_view_estimate = estimate.map(|e| (now, e));
         self.grasp = Some(g);
+        self.pushing = g.feature == GraspFeature::Push;
         self.replans.push(ReplanRecord {
             time_s: now,
             phase: Phase::Observe,
@@ -1406,7 +1430,8 @@ impl Controller {
         });
         self.phase = Phase::Approach;
         self.drive = Drive::Position;
-        self.gripper_m = FINGER_OPEN_M;
+        // A push closes the jaws on the way: the fingertips together touch the surface.
+        self.gripper_m = if self.pushing { 0.0 } else { FINGER_OPEN_M };
         Ok(())
     }
 
@@ -2035,6 +2060,9 @@ impl Controller {
                 self.finish_at_reach_end(now);
                 return Ok(());
             }
+            if self.fall_back_to_flow(input) {
+                return self.plan_segment(state, input, pred);
+            }
             let r = Reflex::Unreachable { stage: 2 };
             self.fault_now(r, now, "the first articulation step is out of reach".into());
             return Err(r);
@@ -2065,6 +2093,9 @@ impl Controller {
                     if self.steps_done > 0 {
                         self.finish_at_reach_end(now);
                         return Ok(());
+                    }
+                    if self.fall_back_to_flow(input) {
+                        return self.plan_segment(state, input, pred);
                     }
                     let r = Reflex::Unreachable { stage: 2 };
                     self.fault_now(r, now, e.to_string());
