@@ -165,6 +165,12 @@ pub struct ControllerConfig {
     /// is the prediction's most local and most reliable part. On by default (top-level README,
     /// "The controller").
     pub follow_flow_after_failure: bool,
+    /// Every segment after the first of a grasp starts in the direction the held part has
+    /// moved: when the gripper has moved more than 2 cm since the grasp and the new plan's first
+    /// step runs against that motion, the estimate's axis (or the step along the flow) is
+    /// reversed. A flow predicted the wrong way round on an opened part would otherwise close it
+    /// again. On by default.
+    pub keep_opening_direction: bool,
     /// At the end of the task (not when letting go for a new grasp), before the jaws let go:
     /// the held reference moves smoothly (0.3 s) onto the arm's joints as measured then, so the
     /// compliance's spring, stretched by a path that the part did not follow exactly, does not
@@ -252,6 +258,7 @@ impl Default for ControllerConfig {
             revise_prismatic_type_after_failure: true,
             revise_revolute_type_after_failure: true,
             follow_flow_after_failure: true,
+            keep_opening_direction: true,
             unload_before_release: true,
             max_stall_recoveries: 2,
             no_progress_error_m: 0.08,

@@ -222,6 +222,11 @@ pub struct Controller {
     /// The last segment was a step along the flow: the gripper's measured position when it was
     /// planned and the step's target [m].
     flow_step_from_to: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// Measured tool position when the first segment of the current grasp was planned [m].
+    grasp_start_m: Option<Vector3<f64>>,
+    /// How the held tool has moved since then, when by more than [`MIN_DIRECTION_MOTION_M`]
+    /// (`keep_opening_direction`) [m].
+    last_motion_m: Option<Vector3<f64>>,
     /// Steps along the flow in a row that moved the gripper less than a quarter of the way.
     flow_steps_stuck: usize,
     /// Per-replan log (appended outside the tick).
@@ -255,6 +260,9 @@ const STUCK_FLOW_STEPS: usize = 3;
 /// Shortest time the held reference takes to move onto the measured arm before the final
 /// release [s].
 const UNLOAD_TIME_S: f64 = 0.3;
+/// Least motion of the held tool since the grasp that sets the direction of the next segment
+/// (`keep_opening_direction`) [m].
+const MIN_DIRECTION_MOTION_M: f64 = 0.02;
 /// Joint gap below which the yielding reference counts as settled [rad].
 const YIELD_SETTLED_RAD: f64 = 0.01;
 /// Fewest part points a regrasp's observation needs before it is retaken from the activation
@@ -330,6 +338,8 @@ impl Controller {
             release_stage: ReleaseStage::Open,
             pushing: false,
             flow_step_from_to: None,
+            grasp_start_m: None,
+            last_motion_m: None,
             flow_steps_stuck: 0,
             replans: Vec::new(),
             fault: None,
@@ -1413,6 +1423,8 @@ impl Controller {
         self.reach_end_regrasp = false;
         // A new grasp: no step along the flow to compare the next observation with.
         self.flow_step_from_to = None;
+        self.grasp_start_m = None;
+        self.last_motion_m = None;
         self.flow_steps_stuck = 0;
         self.viewed_from_home = false;
         self.grasp_view_estimate = estimate.map(|e| (now, e));
@@ -1779,6 +1791,7 @@ impl Controller {
                 }
             };
             let est = self.local_origin(&est, input, pred, &p);
+            let est = self.along_last_motion(est, &p, &rot);
             let k_total = self.total_steps(kind);
             let h = if self.cfg.policy == Policy::OpenLoop {
                 k_total
@@ -1846,6 +1859,11 @@ impl Controller {
                 },
             );
             return Err(r);
+        };
+        // The held part keeps moving the way it last moved (`keep_opening_direction`).
+        let dir = match self.last_motion_m {
+            Some(m) if self.cfg.keep_opening_direction && dir.dot(&m) < 0.0 => -dir,
+            _ => dir,
         };
         let step = match kind {
             ArticulationType::Revolute => self.cfg.revolute_step_rad * 0.5,
@@ -1952,6 +1970,36 @@ impl Controller {
         }
     }
 
+    /// `est` with its axis reversed when, with `keep_opening_direction`, its first step from `p`
+    /// runs against the held tool's motion since the grasp (a flow predicted the wrong way round
+    /// would close the part again); else `est` as it is.
+    fn along_last_motion(
+        &self,
+        est: ArticulationEstimate,
+        p: &Vector3<f64>,
+        rot: &nalgebra::Rotation3<f64>,
+    ) -> ArticulationEstimate {
+        let Some(m) = self
+            .last_motion_m
+            .filter(|_| self.cfg.keep_opening_direction)
+        else {
+            return est;
+        };
+        let first = self.articulation_path(&est, p, rot, 1);
+        let step = match first.as_slice() {
+            [a, b, ..] => b.position - a.position,
+            _ => return est,
+        };
+        if step.dot(&m) < 0.0 {
+            ArticulationEstimate {
+                axis: -est.axis,
+                ..est
+            }
+        } else {
+            est
+        }
+    }
+
     /// Count one step along the flow that moved the gripper `moved_m` of the `planned_m` to its
     /// target: after [`STUCK_FLOW_STEPS`] in a row that each moved less than a quarter of the
     /// way, a stall is recovered (the next step is planned from where the arm is, as every step
@@ -2000,6 +2048,16 @@ impl Controller {
         // Steps along the flow are shorter than `no_progress_error_m`, so a part that does not
         // move never trips the no-progress reflex while they are tracked: count the steps after
         // which the gripper got less than a quarter of the way to the step's target instead.
+        // The held tool's motion since the grasp gives the direction the part opens in: the
+        // chord of an arc turned by θ is θ/2 off its tangent, so it points the way the part
+        // opens until it has turned by half a turn, even after a segment that closed it again.
+        if self.grasp_start_m.is_none() {
+            self.grasp_start_m = at;
+        }
+        self.last_motion_m = match (self.grasp_start_m, at) {
+            (Some(from), Some(at)) => Some(at - from).filter(|d| d.norm() > MIN_DIRECTION_MOTION_M),
+            _ => None,
+        };
         if let (Some((from, to)), Some(at)) = (self.flow_step_from_to.take(), at) {
             let (planned_m, moved_m) = ((to - from).norm(), (at - from).norm());
             self.count_flow_step(now, planned_m, moved_m)?;
