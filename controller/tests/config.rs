@@ -58,6 +58,26 @@ fn when_the_strong_flow_fraction_is_not_a_fraction_expect_an_error_naming_it() {
 }
 
 #[test]
+fn when_a_push_cosine_or_an_edge_overlap_is_out_of_range_expect_an_error_naming_it() {
+    for bad in [-0.1, 1.5, f64::NAN] {
+        let mut cfg = ControllerConfig::default();
+        cfg.contact.push_min_cos = bad;
+        let msg = refused(cfg);
+        assert!(msg.contains("contact.push_min_cos"), "{msg}");
+    }
+    for bad in [-0.001, 0.2, f64::INFINITY] {
+        let mut cfg = ControllerConfig::default();
+        cfg.contact.edge_overlap_m = bad;
+        let msg = refused(cfg);
+        assert!(msg.contains("contact.edge_overlap_m"), "{msg}");
+    }
+    let mut cfg = ControllerConfig::default();
+    cfg.contact.push_min_cos = 1.0;
+    cfg.contact.edge_overlap_m = 0.0;
+    cfg.validate().unwrap();
+}
+
+#[test]
 fn when_more_regrasps_than_the_cap_are_asked_for_expect_an_error_naming_the_field() {
     let cfg = ControllerConfig {
         max_regrasps: flowbot_controller::runtime::config::MAX_REGRASPS + 1,

@@ -66,3 +66,42 @@ fn when_only_the_top_five_percent_of_the_flow_counts_expect_the_contact_pulled_t
         "contact y {y}: expected towards the strong end"
     );
 }
+
+#[test]
+fn when_an_edge_is_pinched_from_the_side_expect_an_in_plane_approach_and_jaws_along_the_normal() {
+    // The panel without its bar, hinged at its y = −0.2 m side and pulled towards the camera
+    // (−x), so the contact is on the far edge (y = 0.2 m) and is not a push.
+    let (mut pts, _) = common::panel_with_handle();
+    pts.retain(|p| p[0] > 0.74);
+    let mask = vec![true; pts.len()];
+    let flow: Vec<[f64; 3]> = pts
+        .iter()
+        .map(|p| [-(p[1] + 0.2) / 0.41, 0.0, 0.0])
+        .collect();
+    let camera = Vector3::from(common::CAMERA_M);
+    let pick = |edge_from_side| {
+        let cfg = ContactConfig {
+            edge_from_side,
+            ..Default::default()
+        };
+        select_contact(&pts, &flow, &mask, &camera, &Rotation3::identity(), &cfg).unwrap()
+    };
+    assert!(!ContactConfig::default().edge_from_side);
+    let face = pick(false);
+    assert_eq!(face.feature, GraspFeature::Edge);
+    assert!(face.approach.x > 0.99, "approach {:?}", face.approach);
+    let side = pick(true);
+    assert_eq!(side.feature, GraspFeature::Edge);
+    assert_eq!(side.contact, face.contact);
+    assert!(side.contact.y > 0.15, "contact {:?}", side.contact);
+    // From beyond the far edge towards the panel's middle (from the contact towards the
+    // centroid, so a little downwards too), within its plane; the jaws close across the panel.
+    assert!(side.approach.x.abs() < 1e-6, "approach {:?}", side.approach);
+    assert!(side.approach.y < -0.9, "approach {:?}", side.approach);
+    assert!(side.jaw.x.abs() > 0.99, "jaw {:?}", side.jaw);
+    let overlap = ContactConfig::default().edge_overlap_m;
+    assert!((side.grasp_point - (side.contact + side.approach * overlap)).norm() < 1e-9);
+    // A right-handed gripper frame.
+    let r = side.rotation();
+    assert!((r.matrix().determinant() - 1.0).abs() < 1e-9);
+}

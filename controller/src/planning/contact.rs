@@ -10,7 +10,9 @@
 //! puts the contact towards one end of the bar. A wider band (0.8) centres it again; measured on
 //! the benchmark with the shipped weights it trades categories rather than gaining (README). The
 //! gripper approaches against the plane normal, with its jaws closing across the handle bar (or
-//! across the panel).
+//! across the panel). An edge whose flow runs into the seen surface cannot be pinched that way and
+//! is pushed with the closed fingertips instead ([`as_push`], `push_into_surface`, on by default);
+//! `edge_from_side` (off) pinches an edge from beyond it, within the part's plane.
 
 use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Vector3};
 use serde::{Deserialize, Serialize};
@@ -38,6 +40,12 @@ pub struct ContactConfig {
     /// Least cosine between the contact's flow and the approach (into the surface) that makes an
     /// edge contact a push.
     pub push_min_cos: f64,
+    /// Pinch an edge from the side: approach within the part's plane towards its inside, jaws
+    /// across the panel (along its normal), instead of against the normal with the jaws in the
+    /// plane. A push ([`as_push`]) keeps the approach against the normal.
+    pub edge_from_side: bool,
+    /// How far inside the edge the grasp site goes when pinching from the side [m].
+    pub edge_overlap_m: f64,
 }
 
 impl Default for ContactConfig {
@@ -51,6 +59,8 @@ impl Default for ContactConfig {
             strong_flow_fraction: 0.95,
             push_into_surface: true,
             push_min_cos: 0.5,
+            edge_from_side: false,
+            edge_overlap_m: 0.01,
         }
     }
 }
@@ -288,6 +298,30 @@ pub fn select_contact_with_hint(
     // about one bar radius further along the line of sight.
     let view = (contact - camera).try_normalize(1e-9).unwrap_or(approach);
     let grasp_point = contact + view * cfg.grasp_depth_m;
+    // An edge pinched from the side: the approach runs in the plane from beyond the edge towards
+    // the part's centre, the jaws close along the normal on both faces of the panel.
+    let pushed = cfg.push_into_surface
+        && fmean
+            .try_normalize(1e-9)
+            .is_some_and(|f| f.dot(&approach) >= cfg.push_min_cos);
+    if feature == GraspFeature::Edge && cfg.edge_from_side && !pushed {
+        let out = contact - c;
+        if let Some(u) = (out - normal * out.dot(&normal)).try_normalize(1e-6) {
+            let mut side_jaw = normal;
+            if side_jaw.dot(&ref_y) < 0.0 {
+                side_jaw = -side_jaw;
+            }
+            return Ok(GraspCandidate {
+                contact,
+                grasp_point: contact - u * cfg.edge_overlap_m,
+                approach: -u,
+                jaw: side_jaw,
+                flow: fmean,
+                feature,
+                index: idx[cands[0]],
+            });
+        }
+    }
     Ok(GraspCandidate {
         contact,
         grasp_point,

@@ -379,6 +379,14 @@ impl ControllerConfig {
                 reason: "must be a fraction within (0, 1]",
             });
         }
+        let o = self.contact.edge_overlap_m;
+        if !(o.is_finite() && (0.0..=0.05).contains(&o)) {
+            return Err(ConfigError {
+                field: "contact.edge_overlap_m",
+                value: o,
+                reason: "must be within 0 … 0.05 m",
+            });
+        }
         let c = self.contact.push_min_cos;
         if !(c.is_finite() && (0.0..=1.0).contains(&c)) {
             return Err(ConfigError {

@@ -263,6 +263,19 @@ const UNLOAD_TIME_S: f64 = 0.3;
 /// Least motion of the held tool since the grasp that sets the direction of the next segment
 /// (`keep_opening_direction`) [m].
 const MIN_DIRECTION_MOTION_M: f64 = 0.02;
+/// A planned step runs back against the held tool's motion when the cosine between them is
+/// below this (`keep_opening_direction`). At 0 the step kept is always the one of the two signs
+/// nearer the motion. Reversing only steps that run clearly back (−0.5) left more estimates that
+/// were far off as they were: 529 of 552 against 531 (README, "The controller").
+const RUNS_BACK_COS: f64 = 0.0;
+
+/// Whether `step` runs back against `motion` ([`RUNS_BACK_COS`]).
+fn runs_back(step: &Vector3<f64>, motion: &Vector3<f64>) -> bool {
+    match (step.try_normalize(1e-12), motion.try_normalize(1e-12)) {
+        (Some(a), Some(b)) => a.dot(&b) < RUNS_BACK_COS,
+        _ => false,
+    }
+}
 /// Joint gap below which the yielding reference counts as settled [rad].
 const YIELD_SETTLED_RAD: f64 = 0.01;
 /// Fewest part points a regrasp's observation needs before it is retaken from the activation
@@ -1862,7 +1875,7 @@ impl Controller {
         };
         // The held part keeps moving the way it last moved (`keep_opening_direction`).
         let dir = match self.last_motion_m {
-            Some(m) if self.cfg.keep_opening_direction && dir.dot(&m) < 0.0 => -dir,
+            Some(m) if self.cfg.keep_opening_direction && runs_back(&dir, &m) => -dir,
             _ => dir,
         };
         let step = match kind {
@@ -1990,7 +2003,7 @@ impl Controller {
             [a, b, ..] => b.position - a.position,
             _ => return est,
         };
-        if step.dot(&m) < 0.0 {
+        if runs_back(&step, &m) {
             ArticulationEstimate {
                 axis: -est.axis,
                 ..est
