@@ -1,7 +1,6 @@
 //! A contact without a handle whose flow runs into the observed surface (a door opened so far
-//! that the camera sees its face moving away) is pushed with the closed fingertips
-//! (`contact.push_into_surface`), not pinched: the jaws close across the approach and cannot
-//! reach around the panel there.
+//! that the camera sees its face moving away): when the last pinch there closes on nothing, the
+//! closed fingertips go on pushing the face along its flow (`contact.push_into_surface`).
 
 mod common;
 
@@ -93,7 +92,7 @@ struct Outcome {
     articulated_x_m: Option<(f64, f64)>,
 }
 
-/// Run on the bare panel pushed along +x (a slide into the seen face). The jaws meet nothing:
+/// Run on the bare panel moving along +x (a slide into the seen face). The jaws meet nothing:
 /// the measured opening is the commanded one.
 fn run(cfg: ControllerConfig) -> Outcome {
     let (mut ctrl, mut state) = common::started(cfg);
@@ -147,24 +146,29 @@ fn run(cfg: ControllerConfig) -> Outcome {
 }
 
 #[test]
-fn when_the_contact_is_a_push_expect_closed_jaws_no_lost_grasp_and_the_surface_pushed_along_its_flow()
- {
-    let o = run(ControllerConfig::default());
+fn when_the_last_edge_pinch_closes_on_nothing_expect_the_surface_pushed_along_its_flow() {
+    let cfg = ControllerConfig::default();
+    let o = run(cfg.clone());
     assert_eq!(o.status, TickStatus::Done);
-    // Every contact was a push (a new one follows at the edge of reach), none a lost grasp.
-    assert!(!o.features.is_empty());
+    // Every contact is the panel's edge, pinched with open jaws; the jaws close on nothing,
+    // the new grasps are spent, and the last pinch goes on as a push (its record says so).
+    let (last, earlier) = o.features.split_last().expect("grasps");
+    assert_eq!(*last, GraspFeature::Push, "{:?}", o.features);
     assert!(
-        o.features.iter().all(|f| *f == GraspFeature::Push),
+        earlier.iter().all(|f| *f == GraspFeature::Edge),
         "{:?}",
         o.features
     );
-    assert_eq!(o.features.len(), o.regrasps + 1);
-    // The jaws are closed when the fingertips reach the surface.
-    assert_eq!(o.jaw_at_approach_end_m, 0.0);
+    assert_eq!(o.regrasps, cfg.max_regrasps);
+    assert_eq!(o.features.len(), cfg.max_regrasps + 1);
+    assert!(
+        o.jaw_at_approach_end_m > 0.02,
+        "jaw {} m",
+        o.jaw_at_approach_end_m
+    );
     let (x0, x1) = o.articulated_x_m.expect("the part was pushed");
     assert!(x1 > x0 + 0.1, "pushed from x {x0} to {x1} m");
-    // Without pushing, the jaws close on nothing at every grasp: the new grasps are spent and
-    // the gripper faults.
+    // Without pushing the last pinch ends in the `grasp_lost` reflex.
     let o = run(ControllerConfig {
         contact: ContactConfig {
             push_into_surface: false,
@@ -177,10 +181,6 @@ fn when_the_contact_is_a_push_expect_closed_jaws_no_lost_grasp_and_the_surface_p
         "status {:?}",
         o.status
     );
-    assert_eq!(o.regrasps, ControllerConfig::default().max_regrasps);
-    assert!(
-        o.jaw_at_approach_end_m > 0.02,
-        "jaw {} m",
-        o.jaw_at_approach_end_m
-    );
+    assert_eq!(o.regrasps, cfg.max_regrasps);
+    assert!(o.articulated_x_m.is_none());
 }

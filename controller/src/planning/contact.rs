@@ -10,9 +10,10 @@
 //! puts the contact towards one end of the bar. A wider band (0.8) centres it again; measured on
 //! the benchmark with the shipped weights it trades categories rather than gaining (README). The
 //! gripper approaches against the plane normal, with its jaws closing across the handle bar (or
-//! across the panel). An edge whose flow runs into the seen surface cannot be pinched that way and
-//! is pushed with the closed fingertips instead ([`as_push`], `push_into_surface`, on by default);
-//! `edge_from_side` (off) pinches an edge from beyond it, within the part's plane.
+//! across the panel). At an edge whose flow runs into the seen surface the pinch often closes on
+//! nothing; the last such pinch goes on as a push with the closed fingertips ([`as_push`],
+//! `push_into_surface`, on by default). `edge_from_side` (off) pinches an edge from beyond it,
+//! within the part's plane.
 
 use nalgebra::{Matrix3, Rotation3, SymmetricEigen, Vector3};
 use serde::{Deserialize, Serialize};
@@ -34,8 +35,8 @@ pub struct ContactConfig {
     /// Candidates whose flow magnitude is at least this fraction of the largest count as equally
     /// good for the motion; the contact is taken among them nearest their centroid.
     pub strong_flow_fraction: f64,
-    /// Push an edge contact whose flow runs into the observed surface ([`as_push`]) instead of
-    /// trying to pinch it.
+    /// When the last pinch of an edge whose flow runs into the observed surface ([`as_push`])
+    /// closes on nothing, push the surface with the closed fingertips instead of faulting.
     pub push_into_surface: bool,
     /// Least cosine between the contact's flow and the approach (into the surface) that makes an
     /// edge contact a push.
@@ -110,11 +111,11 @@ impl GraspCandidate {
 pub const FINGERTIP_BEYOND_SITE_M: f64 = 0.015;
 
 /// An edge contact whose flow runs into the observed surface (cosine with the approach at least
-/// `push_min_cos`; a door opened so far that the camera sees the face moving away from it): the
-/// jaws, which close across the approach, cannot reach around the panel there, so with
-/// `push_into_surface` the contact becomes a push. The grasp site stops
-/// [`FINGERTIP_BEYOND_SITE_M`] short of the observed contact, so that the closed fingertips
-/// touch it, and the articulation that follows pushes the surface along its flow. Any other
+/// `push_min_cos`; a door opened so far that the camera sees the face moving away from it) as a
+/// push, with `push_into_surface`: feature [`GraspFeature::Push`] and the grasp site
+/// [`FINGERTIP_BEYOND_SITE_M`] short of the observed contact, where the closed fingertips touch
+/// it. The jaws, which close across the approach, often cannot reach around the panel at such
+/// an edge; the controller goes on pushing when the last pinch there closes on nothing. Any other
 /// candidate is returned unchanged.
 pub fn as_push(g: &GraspCandidate, cfg: &ContactConfig) -> GraspCandidate {
     let into = g

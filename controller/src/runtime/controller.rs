@@ -217,7 +217,8 @@ pub struct Controller {
     following_flow: bool,
     /// Where a release stands (`unload_before_release`).
     release_stage: ReleaseStage,
-    /// The current contact is a push ([`GraspFeature::Push`]): the jaws closed, nothing held.
+    /// The current contact became a push ([`GraspFeature::Push`]: the last pinch at an edge
+    /// closed on nothing): the jaws closed, nothing held, no grasp check.
     pushing: bool,
     /// The last segment was a step along the flow: the gripper's measured position when it was
     /// planned and the step's target [m].
@@ -734,7 +735,27 @@ impl Controller {
             }
             Phase::Grasp => {
                 if now - self.phase_start_s >= self.cfg.gripper_time_s {
-                    // A push holds nothing between the jaws: there is no grasp to check.
+                    // The jaws closed on nothing at an edge whose flow runs into the seen face,
+                    // and no new grasp is left (`contact.push_into_surface`): the approach has
+                    // pressed the face, which moves away from the fingers, so the closed
+                    // fingertips go on pushing it instead of faulting.
+                    if state.gripper_opening_m < self.cfg.grasp_min_opening_m
+                        && self.regrasps_done >= self.cfg.max_regrasps
+                        && let Some(g) = self.grasp.as_mut()
+                    {
+                        let pushed = as_push(g, &self.cfg.contact);
+                        if pushed.feature == GraspFeature::Push {
+                            *g = pushed;
+                            self.pushing = true;
+                            // The grasp's record in `replans` says so (no allocation: the
+                            // record is changed in place).
+                            if let Some(r) =
+                                self.replans.iter_mut().rev().find(|r| r.grasp.is_some())
+                            {
+                                r.grasp = Some(pushed);
+                            }
+                        }
+                    }
                     if self.pushing || state.gripper_opening_m >= self.cfg.grasp_min_opening_m {
                         self.held_opening_m = state.gripper_opening_m;
                         self.phase = Phase::Replan;
@@ -1267,8 +1288,6 @@ impl Controller {
                 return Err(r);
             }
         };
-        // An edge whose flow runs into the surface is pushed, not pinched.
-        let grasp = as_push(&grasp, &self.cfg.contact);
         let estimate = estimate.map(|e| self.local_origin(&e, input, pred, &grasp.grasp_point));
         // Seeds for the pre-grasp IK: current, named poses, a spread over the ranges.
         let mut seeds: Vec<[f64; DOF]> = vec![state.position_rad];
@@ -1442,7 +1461,7 @@ impl Controller {
         self.viewed_from_home = false;
         self.grasp_view_estimate = estimate.map(|e| (now, e));
         self.grasp = Some(g);
-        self.pushing = g.feature == GraspFeature::Push;
+        self.pushing = false;
         self.replans.push(ReplanRecord {
             time_s: now,
             phase: Phase::Observe,
@@ -1455,8 +1474,7 @@ impl Controller {
         });
         self.phase = Phase::Approach;
         self.drive = Drive::Position;
-        // A push closes the jaws on the way: the fingertips together touch the surface.
-        self.gripper_m = if self.pushing { 0.0 } else { FINGER_OPEN_M };
+        self.gripper_m = FINGER_OPEN_M;
         Ok(())
     }
 
