@@ -50,13 +50,8 @@ fn segment_starts(
         match status {
             TickStatus::Fault(_) | TickStatus::Done => break,
             TickStatus::NeedsService => {
-                let input = PerceptionInput {
-                    points: &pts,
-                    mask: &mask,
-                    camera_position: common::CAMERA_M,
-                };
                 let before = ctrl.replans.len();
-                let _ = ctrl.service(&state, perception, Some(input));
+                common::serve(&mut ctrl, &state, perception, &pts, &mask);
                 if ctrl
                     .replans
                     .get(before)

@@ -4,7 +4,6 @@
 
 mod common;
 
-use flowbot_controller::perception::PerceptionInput;
 use flowbot_controller::planning::{
     ContactConfig, FINGERTIP_BEYOND_SITE_M, GraspFeature, as_push, select_contact,
 };
@@ -111,12 +110,7 @@ fn run(cfg: ControllerConfig) -> Outcome {
         match status {
             TickStatus::Fault(_) | TickStatus::Done => break,
             TickStatus::NeedsService => {
-                let input = PerceptionInput {
-                    points: &pts,
-                    mask: &mask,
-                    camera_position: common::CAMERA_M,
-                };
-                let _ = ctrl.service(&state, &mut perception, Some(input));
+                common::serve(&mut ctrl, &state, &mut perception, &pts, &mask)
             }
             TickStatus::Running => {}
         }

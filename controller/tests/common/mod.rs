@@ -81,6 +81,23 @@ impl Perception for UniformSlide {
     }
 }
 
+/// Serve one observation of `points` and `mask`, seen from [`CAMERA_M`], to the controller
+/// when it asks for one (the service's own outcome shows in the controller's next tick).
+pub fn serve(
+    ctrl: &mut Controller,
+    state: &JointState<7>,
+    perception: &mut dyn Perception,
+    points: &[[f64; 3]],
+    mask: &[bool],
+) {
+    let input = PerceptionInput {
+        points,
+        mask,
+        camera_position: CAMERA_M,
+    };
+    let _ = ctrl.service(state, perception, Some(input));
+}
+
 /// A random unit vector, uniform on the sphere (rejection sampling in the unit ball).
 pub fn unit(rng: &mut ChaCha8Rng) -> Vector3<f64> {
     loop {
