@@ -118,11 +118,7 @@ pub const FINGERTIP_BEYOND_SITE_M: f64 = 0.015;
 /// an edge; the controller goes on pushing when the last pinch there closes on nothing. Any other
 /// candidate is returned unchanged.
 pub fn as_push(g: &GraspCandidate, cfg: &ContactConfig) -> GraspCandidate {
-    let into = g
-        .flow
-        .try_normalize(1e-9)
-        .is_some_and(|f| f.dot(&g.approach) >= cfg.push_min_cos);
-    if !cfg.push_into_surface || g.feature != GraspFeature::Edge || !into {
+    if g.feature != GraspFeature::Edge || !pushes_into(&g.flow, &g.approach, cfg) {
         return *g;
     }
     GraspCandidate {
@@ -130,6 +126,16 @@ pub fn as_push(g: &GraspCandidate, cfg: &ContactConfig) -> GraspCandidate {
         feature: GraspFeature::Push,
         ..*g
     }
+}
+
+/// Whether, with `push_into_surface`, a contact whose flow is `flow` runs into the surface
+/// approached along `approach` (cosine at least `push_min_cos`): the edges [`as_push`] turns
+/// into pushes.
+fn pushes_into(flow: &Vector3<f64>, approach: &Vector3<f64>, cfg: &ContactConfig) -> bool {
+    cfg.push_into_surface
+        && flow
+            .try_normalize(1e-9)
+            .is_some_and(|f| f.dot(approach) >= cfg.push_min_cos)
 }
 
 /// Why no contact could be selected.
@@ -300,12 +306,9 @@ pub fn select_contact_with_hint(
     let view = (contact - camera).try_normalize(1e-9).unwrap_or(approach);
     let grasp_point = contact + view * cfg.grasp_depth_m;
     // An edge pinched from the side: the approach runs in the plane from beyond the edge towards
-    // the part's centre, the jaws close along the normal on both faces of the panel.
-    let pushed = cfg.push_into_surface
-        && fmean
-            .try_normalize(1e-9)
-            .is_some_and(|f| f.dot(&approach) >= cfg.push_min_cos);
-    if feature == GraspFeature::Edge && cfg.edge_from_side && !pushed {
+    // the part's centre, the jaws close along the normal on both faces of the panel. An edge
+    // that may end as a push keeps the approach against the normal.
+    if feature == GraspFeature::Edge && cfg.edge_from_side && !pushes_into(&fmean, &approach, cfg) {
         let out = contact - c;
         if let Some(u) = (out - normal * out.dot(&normal)).try_normalize(1e-6) {
             let mut side_jaw = normal;

@@ -507,8 +507,8 @@ impl Controller {
     /// The first segment of the estimate cannot be executed (out of reach, or not
     /// time-parameterisable within the joint limits): with `follow_flow_after_failure`, FlowBot++
     /// (or AP-only) counts it as a failed plan and steps along the flow at the grasp from then on
-    /// (true; the caller plans again from the same observation). False when the flow is already followed, the option is
-    /// off, another policy runs, or the part is not in view.
+    /// (true; the caller plans again from the same observation). False when the flow is already
+    /// followed, the option is off, another policy runs, or the part is not in view.
     fn fall_back_to_flow(&mut self, input: &PerceptionInput<'_>) -> bool {
         if self.following_flow
             || !self.cfg.follow_flow_after_failure
