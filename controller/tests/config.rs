@@ -78,6 +78,42 @@ fn when_a_push_cosine_or_an_edge_overlap_is_out_of_range_expect_an_error_naming_
 }
 
 #[test]
+fn when_a_step_motion_weight_or_a_missed_grasp_bound_is_out_of_range_expect_an_error_naming_it() {
+    for bad in [-0.1, 1.01, f64::NAN] {
+        let cfg = ControllerConfig {
+            flow_step_motion_weight: bad,
+            ..Default::default()
+        };
+        let msg = refused(cfg);
+        assert!(msg.contains("flow_step_motion_weight"), "{msg}");
+    }
+    for bad in [-0.01, 0.11, f64::INFINITY] {
+        let cfg = ControllerConfig {
+            missed_grasp_radius_m: bad,
+            ..Default::default()
+        };
+        let msg = refused(cfg);
+        assert!(msg.contains("missed_grasp_radius_m"), "{msg}");
+    }
+    for bad in [-1.0, 91.0, f64::NAN] {
+        let cfg = ControllerConfig {
+            missed_grasp_angle_deg: bad,
+            ..Default::default()
+        };
+        let msg = refused(cfg);
+        assert!(msg.contains("missed_grasp_angle_deg"), "{msg}");
+    }
+    ControllerConfig {
+        flow_step_motion_weight: 1.0,
+        missed_grasp_radius_m: 0.0,
+        missed_grasp_angle_deg: 90.0,
+        ..Default::default()
+    }
+    .validate()
+    .unwrap();
+}
+
+#[test]
 fn when_more_regrasps_than_the_cap_are_asked_for_expect_an_error_naming_the_field() {
     let cfg = ControllerConfig {
         max_regrasps: flowbot_controller::runtime::config::MAX_REGRASPS + 1,

@@ -171,6 +171,25 @@ pub struct ControllerConfig {
     /// reversed. A flow predicted the wrong way round on an opened part would otherwise close it
     /// again. On by default.
     pub keep_opening_direction: bool,
+    /// FlowBot++ and AP-only: each step along the flow after the first of a grasp goes along
+    /// normalise((1 − w) f̂ + w m̂), with f̂ the predicted flow at the grasp and m̂ the direction
+    /// the held gripper moved during the last step (when by at least 5 mm, and not against
+    /// f̂): under the compliance the gripper moves the way the part lets it. 0 steps along the
+    /// flow alone; within 0 … 1.
+    pub flow_step_motion_weight: f64,
+    /// When the part reaches the goal while the arm is on its way to a new grasp (its approach
+    /// has pushed the part there), the approach stops smoothly along its track and the task ends
+    /// without a grasp, instead of going on into the part. On by default.
+    pub stop_approach_at_goal: bool,
+    /// A new grasp avoids the grasps that closed on nothing in this episode: a candidate whose
+    /// grasp point lies within `missed_grasp_radius_m` of a missed one with an approach within
+    /// `missed_grasp_angle_deg` of its approach is taken only when no other candidate tracks.
+    /// On by default.
+    pub avoid_missed_grasps: bool,
+    /// Radius about a missed grasp point within which a candidate counts as the same grasp [m].
+    pub missed_grasp_radius_m: f64,
+    /// Angle between approaches within which a candidate counts as the same grasp [deg].
+    pub missed_grasp_angle_deg: f64,
     /// At the end of the task (not when letting go for a new grasp), before the jaws let go:
     /// the held reference moves smoothly (0.3 s) onto the arm's joints as measured then, so the
     /// compliance's spring, stretched by a path that the part did not follow exactly, does not
@@ -259,6 +278,11 @@ impl Default for ControllerConfig {
             revise_revolute_type_after_failure: true,
             follow_flow_after_failure: true,
             keep_opening_direction: true,
+            flow_step_motion_weight: 0.5,
+            stop_approach_at_goal: true,
+            avoid_missed_grasps: true,
+            missed_grasp_radius_m: 0.02,
+            missed_grasp_angle_deg: 20.0,
             unload_before_release: true,
             max_stall_recoveries: 2,
             no_progress_error_m: 0.08,
@@ -385,6 +409,30 @@ impl ControllerConfig {
                 field: "contact.edge_overlap_m",
                 value: o,
                 reason: "must be within 0 … 0.05 m",
+            });
+        }
+        let w = self.flow_step_motion_weight;
+        if !(w.is_finite() && (0.0..=1.0).contains(&w)) {
+            return Err(ConfigError {
+                field: "flow_step_motion_weight",
+                value: w,
+                reason: "must be a weight within 0 … 1",
+            });
+        }
+        let r = self.missed_grasp_radius_m;
+        if !(r.is_finite() && (0.0..=0.1).contains(&r)) {
+            return Err(ConfigError {
+                field: "missed_grasp_radius_m",
+                value: r,
+                reason: "must be within 0 … 0.1 m",
+            });
+        }
+        let a = self.missed_grasp_angle_deg;
+        if !(a.is_finite() && (0.0..=90.0).contains(&a)) {
+            return Err(ConfigError {
+                field: "missed_grasp_angle_deg",
+                value: a,
+                reason: "must be within 0 … 90°",
             });
         }
         let c = self.contact.push_min_cos;

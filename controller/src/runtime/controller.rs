@@ -20,11 +20,12 @@ use crate::motion::{
 use crate::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
 use crate::planning::{
     ArmModel, GraspCandidate, GraspFeature, SAWYER_ARM, SAWYER_GRIPPER, Waypoint, as_push,
-    clear_prefix, prismatic_trajectory, revolute_trajectory, select_contact_with_hint,
+    clear_prefix, guided_step_direction, prismatic_trajectory, revolute_trajectory,
+    select_contact_with_hint,
 };
 use crate::plant::{CommandMode, JointCommand, JointState};
 use crate::robot::RobotDescription;
-use crate::runtime::config::{ControllerConfig, Policy};
+use crate::runtime::config::{ControllerConfig, MAX_REGRASPS, Policy};
 use crate::runtime::history::{CycleRecord, History};
 use crate::runtime::reflex::Reflex;
 use crate::runtime::validation::CommandValidator;
@@ -142,9 +143,9 @@ enum Drive {
     Impedance,
 }
 
-/// A grasp option scored by (feasible articulation steps, joint-limit margin), with its
+/// A grasp option scored by (fresh and tracking, feasible articulation steps, joint-limit margin), with its
 /// pre-grasp and grasp configurations.
-type GraspChoice = ((usize, f64), GraspCandidate, [f64; DOF], [f64; DOF]);
+type GraspChoice = ((bool, usize, f64), GraspCandidate, [f64; DOF], [f64; DOF]);
 
 /// The FlowBot++ controller.
 pub struct Controller {
@@ -223,6 +224,9 @@ pub struct Controller {
     /// The last segment was a step along the flow: the gripper's measured position when it was
     /// planned and the step's target [m].
     flow_step_from_to: Option<(Vector3<f64>, Vector3<f64>)>,
+    /// How the gripper moved during the last step along the flow, when by at least
+    /// [`MIN_STEP_MOTION_M`] (`flow_step_motion_weight`) [m].
+    last_step_motion_m: Option<Vector3<f64>>,
     /// Measured tool position when the first segment of the current grasp was planned [m].
     grasp_start_m: Option<Vector3<f64>>,
     /// How the held tool has moved since then, when by more than [`MIN_DIRECTION_MOTION_M`]
@@ -230,6 +234,9 @@ pub struct Controller {
     last_motion_m: Option<Vector3<f64>>,
     /// Steps along the flow in a row that moved the gripper less than a quarter of the way.
     flow_steps_stuck: usize,
+    /// Grasps of this episode whose jaws closed on nothing: grasp point and approach, in order
+    /// (`avoid_missed_grasps`; a fixed array, so recording one allocates nothing).
+    missed_grasps: [Option<(Vector3<f64>, Vector3<f64>)>; MAX_REGRASPS + 1],
     /// Per-replan log (appended outside the tick).
     pub replans: Vec<ReplanRecord>,
     fault: Option<FaultReport>,
@@ -249,6 +256,9 @@ enum ReleaseStage {
 }
 
 const FINGER_OPEN_M: f64 = 0.020833;
+/// Least motion of the gripper during a step along the flow that gives that motion's direction
+/// (`flow_step_motion_weight`) [m].
+const MIN_STEP_MOTION_M: f64 = 0.005;
 /// Duration of a smooth stop along the current segment [s].
 const STOP_TIME_S: f64 = 0.8;
 /// Time constant of the held reference yielding to the measured pose after a stall [s].
@@ -338,6 +348,7 @@ impl Controller {
             release_requested: false,
             regrasp_pending: false,
             regrasps_done: 0,
+            missed_grasps: [None; MAX_REGRASPS + 1],
             reach_end_regrasp: false,
             held_opening_m: 0.0,
             yielding: false,
@@ -352,6 +363,7 @@ impl Controller {
             release_stage: ReleaseStage::Open,
             pushing: false,
             flow_step_from_to: None,
+            last_step_motion_m: None,
             grasp_start_m: None,
             last_motion_m: None,
             flow_steps_stuck: 0,
@@ -519,6 +531,28 @@ impl Controller {
         }
         self.following_flow = true;
         true
+    }
+
+    /// The jaws of the current grasp closed on nothing: remember where, so that a new grasp
+    /// from a similar view does not repeat it (`avoid_missed_grasps`). Allocation-free.
+    fn note_missed_grasp(&mut self) {
+        if let Some(g) = &self.grasp
+            && let Some(slot) = self.missed_grasps.iter_mut().find(|m| m.is_none())
+        {
+            *slot = Some((g.grasp_point, g.approach));
+        }
+    }
+
+    /// Whether a grasp candidate repeats one that closed on nothing in this episode: its grasp
+    /// point within `missed_grasp_radius_m` of the missed one's and its approach within
+    /// `missed_grasp_angle_deg` (false with `avoid_missed_grasps` off).
+    fn repeats_missed_grasp(&self, g: &GraspCandidate) -> bool {
+        let cos_max = self.cfg.missed_grasp_angle_deg.to_radians().cos();
+        self.cfg.avoid_missed_grasps
+            && self.missed_grasps.iter().flatten().any(|(p, a)| {
+                (g.grasp_point - p).norm() <= self.cfg.missed_grasp_radius_m
+                    && g.approach.dot(a) >= cos_max * g.approach.norm() * a.norm()
+            })
     }
 
     /// A lost grasp: recover it if attempts are left (true), else the caller faults (false).
@@ -698,6 +732,15 @@ impl Controller {
                 if finished {
                     self.ref_qd = [0.0; DOF];
                     match self.phase {
+                        Phase::Approach
+                            if self.release_requested && self.cfg.stop_approach_at_goal =>
+                        {
+                            // The part reached the goal while the arm was on its way to a new
+                            // grasp (pushed there by the approach): nothing left to grasp.
+                            self.stop_t0 = None;
+                            self.rate = 1.0;
+                            self.phase = Phase::Done;
+                        }
                         Phase::Approach => {
                             self.phase = Phase::Grasp;
                             self.phase_start_s = now;
@@ -761,7 +804,10 @@ impl Controller {
                         self.phase = Phase::Replan;
                         self.pending = Pending::Observation;
                         self.phase_start_s = now;
-                    } else if !self.try_regrasp(now) {
+                    } else if {
+                        self.note_missed_grasp();
+                        !self.try_regrasp(now)
+                    } {
                         let r = Reflex::GraspLost {
                             opening_m: state.gripper_opening_m,
                         };
@@ -842,6 +888,15 @@ impl Controller {
         if self.release_requested && self.phase == Phase::Replan {
             self.release_requested = false;
             self.begin_release(now);
+        }
+        if self.release_requested
+            && self.cfg.stop_approach_at_goal
+            && self.phase == Phase::Approach
+            && self.stop_t0.is_none()
+        {
+            // A new grasp's approach that has moved the part to the goal stops smoothly along
+            // its track instead of going on into the part.
+            self.stop_t0 = Some(now);
         }
         if self.release_requested && self.phase == Phase::Articulate && self.stop_t0.is_none() {
             // Decelerate smoothly along the current segment; the release follows when it stops.
@@ -1364,6 +1419,9 @@ impl Controller {
                 g.jaw = r * g.jaw;
             }
             let (pre_pose, grasp_pose) = self.grasp_poses(&g);
+            // A candidate that repeats a grasp which closed on nothing ranks below every other
+            // candidate that tracks (`avoid_missed_grasps`).
+            let fresh = !self.repeats_missed_grasp(&g);
             let mut found: Vec<[f64; DOF]> = Vec::new();
             for seed in &seeds {
                 let Ok(q_pre) = self.ik.solve(&pre_pose, seed) else {
@@ -1404,10 +1462,11 @@ impl Controller {
                             .min(lim.position_max_rad[i] - q_grasp[i])
                     })
                     .fold(f64::INFINITY, f64::min);
-                let score = (steps, margin);
-                let better = best
-                    .as_ref()
-                    .is_none_or(|b| score.0 > b.0.0 || (score.0 == b.0.0 && score.1 > b.0.1));
+                let score = (fresh && steps > 0, steps, margin);
+                let better = best.as_ref().is_none_or(|b| {
+                    (score.0, score.1) > (b.0.0, b.0.1)
+                        || (score.0 == b.0.0 && score.1 == b.0.1 && score.2 > b.0.2)
+                });
                 // A candidate counts only if its approach can be executed within the joint
                 // limits: an IK branch change along the approach line cannot be time-scaled.
                 if better {
@@ -1422,7 +1481,7 @@ impl Controller {
                             continue;
                         }
                     }
-                    if score.0 >= full {
+                    if score.0 && score.1 >= full {
                         break 'search;
                     }
                 }
@@ -1455,6 +1514,7 @@ impl Controller {
         self.reach_end_regrasp = false;
         // A new grasp: no step along the flow to compare the next observation with.
         self.flow_step_from_to = None;
+        self.last_step_motion_m = None;
         self.grasp_start_m = None;
         self.last_motion_m = None;
         self.flow_steps_stuck = 0;
@@ -1896,6 +1956,17 @@ impl Controller {
             Some(m) if self.cfg.keep_opening_direction && runs_back(&dir, &m) => -dir,
             _ => dir,
         };
+        // Under the compliance the held gripper moves the way the part lets it: the last
+        // step's measured motion is the part's motion at the grasp (`flow_step_motion_weight`).
+        let dir = if !normal && matches!(self.cfg.policy, Policy::FlowbotPp | Policy::ApOnly) {
+            guided_step_direction(
+                &dir,
+                self.last_step_motion_m.as_ref(),
+                self.cfg.flow_step_motion_weight,
+            )
+        } else {
+            dir
+        };
         let step = match kind {
             ArticulationType::Revolute => self.cfg.revolute_step_rad * 0.5,
             ArticulationType::Prismatic => self.cfg.prismatic_step_m,
@@ -2089,8 +2160,10 @@ impl Controller {
             (Some(from), Some(at)) => Some(at - from).filter(|d| d.norm() > MIN_DIRECTION_MOTION_M),
             _ => None,
         };
+        self.last_step_motion_m = None;
         if let (Some((from, to)), Some(at)) = (self.flow_step_from_to.take(), at) {
             let (planned_m, moved_m) = ((to - from).norm(), (at - from).norm());
+            self.last_step_motion_m = Some(at - from).filter(|_| moved_m >= MIN_STEP_MOTION_M);
             self.count_flow_step(now, planned_m, moved_m)?;
         }
         let kind = self.kind_of(input, pred);
