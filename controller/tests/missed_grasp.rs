@@ -35,9 +35,17 @@ struct Outcome {
 /// `goal_during_second_approach`, the part reaches the goal 0.5 s into the second approach
 /// (the episode asks for the release then, as the twin's does).
 fn run(cfg: ControllerConfig, goal_during_second_approach: bool) -> Outcome {
+    run_seeing(cfg, &mut Hinge, goal_during_second_approach)
+}
+
+/// As [`run`], with the predictions of `perception`.
+fn run_seeing(
+    cfg: ControllerConfig,
+    perception: &mut dyn Perception,
+    goal_during_second_approach: bool,
+) -> Outcome {
     let (mut ctrl, mut state) = common::started(cfg);
     let (pts, mask) = common::panel_with_handle();
-    let mut perception = Hinge;
     let mut phases: Vec<Phase> = Vec::new();
     let (mut missed, mut approaches, mut approach_since) = (false, 0, None);
     let mut status = TickStatus::Running;
@@ -47,9 +55,7 @@ fn run(cfg: ControllerConfig, goal_during_second_approach: bool) -> Outcome {
         status = s;
         match status {
             TickStatus::Fault(_) | TickStatus::Done => break,
-            TickStatus::NeedsService => {
-                common::serve(&mut ctrl, &state, &mut perception, &pts, &mask)
-            }
+            TickStatus::NeedsService => common::serve(&mut ctrl, &state, perception, &pts, &mask),
             TickStatus::Running => {}
         }
         if phases.len() > before && phase == Phase::Approach {
@@ -113,34 +119,12 @@ fn when_the_jaws_closed_on_nothing_expect_the_new_grasp_from_another_approach() 
 fn when_the_missed_grasp_was_the_only_candidate_expect_it_tried_again() {
     // A prismatic part's handle has one approach (either jaw orientation): the new grasp may
     // only repeat it, and does, rather than faulting.
-    let (mut ctrl, mut state) = common::started(config(true, true));
-    let (pts, mask) = common::panel_with_handle();
-    let mut perception = common::UniformSlide([-1.0, 0.0, 0.0]);
-    let mut phases = Vec::new();
-    let mut approaches = 0;
-    for _ in 0..300_000 {
-        let before = phases.len();
-        let (cmd, status, phase) = common::tick_recording(&mut ctrl, &state, &mut phases);
-        match status {
-            TickStatus::Fault(_) | TickStatus::Done => break,
-            TickStatus::NeedsService => {
-                common::serve(&mut ctrl, &state, &mut perception, &pts, &mask)
-            }
-            TickStatus::Running => {}
-        }
-        if phases.len() > before && phase == Phase::Approach {
-            approaches += 1;
-        }
-        common::track_perfectly(&mut state, &cmd);
-        if approaches == 1 && matches!(phase, Phase::Grasp | Phase::Release | Phase::Retreat) {
-            state.gripper_opening_m = cmd.gripper_opening_m;
-        }
-    }
-    let grasps: Vec<GraspCandidate> = ctrl.replans.iter().filter_map(|r| r.grasp).collect();
-    assert_eq!(ctrl.phase(), Phase::Done, "phases {phases:?}");
-    assert!(grasps.len() >= 2);
-    assert!((grasps[0].grasp_point - grasps[1].grasp_point).norm() < 1e-9);
-    assert!(grasps[0].approach.angle(&grasps[1].approach) < 1e-6);
+    let mut slide = common::UniformSlide([-1.0, 0.0, 0.0]);
+    let o = run_seeing(config(true, true), &mut slide, false);
+    assert_eq!(o.status, TickStatus::Done, "phases {:?}", o.phases);
+    assert!(o.grasps.len() >= 2);
+    assert!((o.grasps[0].grasp_point - o.grasps[1].grasp_point).norm() < 1e-9);
+    assert!(o.grasps[0].approach.angle(&o.grasps[1].approach) < 1e-6);
 }
 
 #[test]
