@@ -104,10 +104,20 @@ fn when_a_new_grasps_free_motion_would_cross_the_lid_expect_the_detour_and_the_l
     let scene = SceneConfig::for_instance("toilet-0009").unwrap();
     let ep = EpisodeConfig::default();
     let checked = run_episode(&scene, &ControllerConfig::default(), &ep).unwrap();
+    // The stop of an approach that pushes the part to the goal (`stop_approach_at_goal`) also
+    // saves the direct motion here (0.060 instead of 0.282): it is off on both sides of the
+    // comparison below, which is about the free-motion check alone.
     let unchecked = ControllerConfig {
         check_free_motion: false,
+        stop_approach_at_goal: false,
         ..Default::default()
     };
+    let checked_alone = ControllerConfig {
+        stop_approach_at_goal: false,
+        ..Default::default()
+    };
+    let checked_alone = run_episode(&scene, &checked_alone, &ep).unwrap();
+    assert_opened(&checked_alone);
     let direct = run_episode(&scene, &unchecked, &ep).unwrap();
     eprintln!(
         "checked: nd {:.4}, {} regrasps; direct: nd {:.4}, {} regrasps",
@@ -119,9 +129,9 @@ fn when_a_new_grasps_free_motion_would_cross_the_lid_expect_the_detour_and_the_l
     assert!(checked.metrics.regrasps >= 1, "no new grasp was made");
     assert_opened(&checked);
     assert!(
-        direct.metrics.normalized_distance > checked.metrics.normalized_distance + 0.1,
+        direct.metrics.normalized_distance > checked_alone.metrics.normalized_distance + 0.1,
         "without the check the lid ends at {:.4}, with it at {:.4}",
         direct.metrics.normalized_distance,
-        checked.metrics.normalized_distance
+        checked_alone.metrics.normalized_distance
     );
 }
