@@ -143,8 +143,8 @@ enum Drive {
     Impedance,
 }
 
-/// A grasp option scored by (fresh and tracking, feasible articulation steps, joint-limit margin), with its
-/// pre-grasp and grasp configurations.
+/// A grasp option scored by (fresh and tracking, feasible articulation steps, joint-limit
+/// margin), with its pre-grasp and grasp configurations.
 type GraspChoice = ((bool, usize, f64), GraspCandidate, [f64; DOF], [f64; DOF]);
 
 /// The FlowBot++ controller.
