@@ -3,26 +3,14 @@
 
 mod common;
 
-use flowbot_controller::articulation::ArticulationType;
-use flowbot_controller::perception::{Perception, PerceptionError, PerceptionInput, Prediction};
+use flowbot_controller::perception::Perception;
 use flowbot_controller::planning::GraspCandidate;
 use flowbot_controller::runtime::{ControllerConfig, Phase, TickStatus};
 
 /// A door on a vertical hinge 0.3 m to the +y side of every point, opening towards −x: the
 /// same prediction from every view, so a new grasp sees what the missed one saw.
-struct Hinge;
-
-impl Perception for Hinge {
-    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
-        Ok(Prediction {
-            flow: vec![[-1.0, 0.0, 0.0]; input.points.len()],
-            projection: vec![[0.0, 0.3, 0.0]; input.points.len()],
-            kind: Some(ArticulationType::Revolute),
-        })
-    }
-    fn name(&self) -> &str {
-        "hinge"
-    }
+fn hinge() -> common::UniformHinge {
+    common::UniformHinge([0.0, 0.3, 0.0])
 }
 
 struct Outcome {
@@ -35,7 +23,7 @@ struct Outcome {
 /// `goal_during_second_approach`, the part reaches the goal 0.5 s into the second approach
 /// (the episode asks for the release then, as the twin's does).
 fn run(cfg: ControllerConfig, goal_during_second_approach: bool) -> Outcome {
-    run_seeing(cfg, &mut Hinge, goal_during_second_approach)
+    run_seeing(cfg, &mut hinge(), goal_during_second_approach)
 }
 
 /// As [`run`], with the predictions of `perception`.

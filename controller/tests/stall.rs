@@ -517,24 +517,13 @@ fn when_no_stall_recovery_is_allowed_expect_no_progress_at_the_first_stall() {
 
 /// A hinge 20 m to the side of the panel (a far-off projection; the flow along −x): the first
 /// 5° arc would move the grasp by 1.7 m, out of the arm's reach.
-struct FarHinge;
-
-impl Perception for FarHinge {
-    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
-        Ok(Prediction {
-            flow: vec![[-1.0, 0.0, 0.0]; input.points.len()],
-            projection: vec![[0.0, 20.0, 0.0]; input.points.len()],
-            kind: Some(ArticulationType::Revolute),
-        })
-    }
-    fn name(&self) -> &str {
-        "far_hinge"
-    }
+fn far_hinge() -> common::UniformHinge {
+    common::UniformHinge([0.0, 20.0, 0.0])
 }
 
 #[test]
 fn when_the_first_segment_is_out_of_reach_with_follow_flow_expect_steps_along_the_flow() {
-    let o = run_with(ControllerConfig::default(), Block::Never, &mut FarHinge);
+    let o = run_with(ControllerConfig::default(), Block::Never, &mut far_hinge());
     assert_eq!(o.status, TickStatus::Done, "phases {:?}", o.phases);
     // No segment followed the estimate: the first one, and every later one, is a step along
     // the flow at the grasp, and the steps moved the grasp along −x.
@@ -553,7 +542,7 @@ fn when_the_first_segment_is_out_of_reach_with_follow_flow_expect_steps_along_th
             ..Default::default()
         },
         Block::Never,
-        &mut FarHinge,
+        &mut far_hinge(),
     );
     assert!(
         matches!(o.status, TickStatus::Fault(Reflex::Unreachable { .. })),
@@ -567,7 +556,7 @@ fn when_the_first_segment_is_out_of_reach_with_follow_flow_expect_steps_along_th
             ..Default::default()
         },
         Block::Never,
-        &mut FarHinge,
+        &mut far_hinge(),
     );
     assert_eq!(o.status, TickStatus::Done, "phases {:?}", o.phases);
     assert!(o.segments.iter().all(|s| !s.1), "segments {:?}", o.segments);

@@ -403,45 +403,52 @@ impl ControllerConfig {
                 reason: "must be a fraction within (0, 1]",
             });
         }
-        let o = self.contact.edge_overlap_m;
-        if !(o.is_finite() && (0.0..=0.05).contains(&o)) {
-            return Err(ConfigError {
-                field: "contact.edge_overlap_m",
-                value: o,
-                reason: "must be within 0 … 0.05 m",
-            });
-        }
-        let w = self.flow_step_motion_weight;
-        if !(w.is_finite() && (0.0..=1.0).contains(&w)) {
-            return Err(ConfigError {
-                field: "flow_step_motion_weight",
-                value: w,
-                reason: "must be a weight within 0 … 1",
-            });
-        }
-        let r = self.missed_grasp_radius_m;
-        if !(r.is_finite() && (0.0..=0.1).contains(&r)) {
-            return Err(ConfigError {
-                field: "missed_grasp_radius_m",
-                value: r,
-                reason: "must be within 0 … 0.1 m",
-            });
-        }
-        let a = self.missed_grasp_angle_deg;
-        if !(a.is_finite() && (0.0..=90.0).contains(&a)) {
-            return Err(ConfigError {
-                field: "missed_grasp_angle_deg",
-                value: a,
-                reason: "must be within 0 … 90°",
-            });
-        }
-        let c = self.contact.push_min_cos;
-        if !(c.is_finite() && (0.0..=1.0).contains(&c)) {
-            return Err(ConfigError {
-                field: "contact.push_min_cos",
-                value: c,
-                reason: "must be a cosine within 0 … 1",
-            });
+        // Closed ranges, in this order: (field, value, lowest, highest, reason).
+        let ranges = [
+            (
+                "contact.edge_overlap_m",
+                self.contact.edge_overlap_m,
+                0.0,
+                0.05,
+                "must be within 0 … 0.05 m",
+            ),
+            (
+                "flow_step_motion_weight",
+                self.flow_step_motion_weight,
+                0.0,
+                1.0,
+                "must be a weight within 0 … 1",
+            ),
+            (
+                "missed_grasp_radius_m",
+                self.missed_grasp_radius_m,
+                0.0,
+                0.1,
+                "must be within 0 … 0.1 m",
+            ),
+            (
+                "missed_grasp_angle_deg",
+                self.missed_grasp_angle_deg,
+                0.0,
+                90.0,
+                "must be within 0 … 90°",
+            ),
+            (
+                "contact.push_min_cos",
+                self.contact.push_min_cos,
+                0.0,
+                1.0,
+                "must be a cosine within 0 … 1",
+            ),
+        ];
+        for (field, value, lo, hi, reason) in ranges {
+            if !(value.is_finite() && (lo..=hi).contains(&value)) {
+                return Err(ConfigError {
+                    field,
+                    value,
+                    reason,
+                });
+            }
         }
         for (field, v) in [
             ("free_motion.velocity", self.free_motion.velocity),

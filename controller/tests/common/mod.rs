@@ -81,6 +81,23 @@ impl Perception for UniformSlide {
     }
 }
 
+/// A revolute part every point of which moves along −x, its hinge at the offset `.0` from
+/// each point (the projection) [m].
+pub struct UniformHinge(pub [f64; 3]);
+
+impl Perception for UniformHinge {
+    fn predict(&mut self, input: &PerceptionInput<'_>) -> Result<Prediction, PerceptionError> {
+        Ok(Prediction {
+            flow: vec![[-1.0, 0.0, 0.0]; input.points.len()],
+            projection: vec![self.0; input.points.len()],
+            kind: Some(ArticulationType::Revolute),
+        })
+    }
+    fn name(&self) -> &str {
+        "uniform_hinge"
+    }
+}
+
 /// Serve one observation of `points` and `mask`, seen from [`CAMERA_M`], to the controller
 /// when it asks for one (the service's own outcome shows in the controller's next tick).
 pub fn serve(
