@@ -237,6 +237,8 @@ pub struct Controller {
     /// Grasps of this episode whose jaws closed on nothing: grasp point and approach, in order
     /// (`avoid_missed_grasps`; a fixed array, so recording one allocates nothing).
     missed_grasps: [Option<(Vector3<f64>, Vector3<f64>)>; MAX_REGRASPS + 1],
+    /// Duration of the smooth stop under way, or of the last one ([`Controller::begin_stop`]) [s].
+    stop_s: f64,
     /// Per-replan log (appended outside the tick).
     pub replans: Vec<ReplanRecord>,
     fault: Option<FaultReport>,
@@ -259,8 +261,12 @@ const FINGER_OPEN_M: f64 = 0.020833;
 /// Least motion of the gripper during a step along the flow that gives that motion's direction
 /// (`flow_step_motion_weight`) [m].
 const MIN_STEP_MOTION_M: f64 = 0.005;
-/// Duration of a smooth stop along the current segment [s].
+/// Shortest smooth stop along the current segment [s].
 const STOP_TIME_S: f64 = 0.8;
+/// Longest smooth stop [s].
+const MAX_STOP_TIME_S: f64 = 3.0;
+/// Least share of a joint's acceleration and jerk limits left to a smooth stop's own terms.
+const MIN_STOP_MARGIN: f64 = 0.05;
 /// Time constant of the held reference yielding to the measured pose after a stall [s].
 const YIELD_TIME_CONSTANT_S: f64 = 0.1;
 /// Longest wait for the yielding reference to settle before the next observation is taken [s].
@@ -349,6 +355,7 @@ impl Controller {
             regrasp_pending: false,
             regrasps_done: 0,
             missed_grasps: [None; MAX_REGRASPS + 1],
+            stop_s: STOP_TIME_S,
             reach_end_regrasp: false,
             held_opening_m: 0.0,
             yielding: false,
@@ -569,14 +576,34 @@ impl Controller {
         self.off_track_since = None;
         self.force_high_since = None;
         match self.phase {
-            Phase::Articulate => {
-                if self.stop_t0.is_none() {
-                    self.stop_t0 = Some(now);
-                }
-            }
+            Phase::Articulate => self.begin_stop(now),
             _ => self.begin_release(now),
         }
         true
+    }
+
+    /// Begin a smooth stop along the current track (none if one is under way). The playback
+    /// rate r = 1 − smoothstep(t / T) adds r̈·q̇ (at most 6/T²·|q̇|) to each joint's jerk and
+    /// ṙ·q̇ (at most 1.5/T·|q̇|) to its acceleration, on top of the track's own, which keeps
+    /// within `path_limit_fraction` of the limits. T is at least [`STOP_TIME_S`], long enough
+    /// that both added terms stay within the rest of each joint's limits (at least
+    /// [`MIN_STOP_MARGIN`] of them), and at most [`MAX_STOP_TIME_S`]. Allocation-free.
+    fn begin_stop(&mut self, now: f64) {
+        if self.stop_t0.is_some() {
+            return;
+        }
+        let margin = (1.0 - self.cfg.path_limit_fraction).max(MIN_STOP_MARGIN);
+        let lim = &self.robot.limits;
+        self.stop_s = (0..DOF)
+            .map(|i| {
+                let v_rad_s = self.ref_qd[i].abs();
+                (6.0 * v_rad_s / (margin * lim.jerk_rad_s3[i]))
+                    .sqrt()
+                    .max(1.5 * v_rad_s / (margin * lim.acceleration_rad_s2[i]))
+            })
+            .fold(STOP_TIME_S, f64::max)
+            .min(MAX_STOP_TIME_S);
+        self.stop_t0 = Some(now);
     }
 
     /// The held part cannot be moved further from this grasp (the next step is out of reach or
@@ -604,8 +631,8 @@ impl Controller {
         self.yielding = true;
         self.yield_since_s = None;
         self.off_track_since = None;
-        if matches!(self.phase, Phase::Articulate | Phase::Retreat) && self.stop_t0.is_none() {
-            self.stop_t0 = Some(now);
+        if matches!(self.phase, Phase::Articulate | Phase::Retreat) {
+            self.begin_stop(now);
         }
         true
     }
@@ -716,7 +743,7 @@ impl Controller {
         match self.phase {
             Phase::Approach | Phase::Articulate | Phase::Retreat => {
                 if let Some(t0) = self.stop_t0 {
-                    let u = ((now - t0) / STOP_TIME_S).clamp(0.0, 1.0);
+                    let u = ((now - t0) / self.stop_s).clamp(0.0, 1.0);
                     self.rate = 1.0 - u * u * (3.0 - 2.0 * u);
                 }
                 let mut finished = self.track.is_empty();
@@ -725,9 +752,14 @@ impl Controller {
                     self.ref_q = q;
                     self.ref_qd = qd;
                     self.ref_pose = pose;
-                    self.cursor += self.rate;
-                    finished = self.cursor > (self.track.len() - 1) as f64
-                        || (self.stop_t0.is_some() && self.rate <= 1e-9);
+                    // The track ends on its last sample, at rest. A slowed playback (a smooth
+                    // stop) whose next position would pass the end is put on that sample, so the
+                    // velocity this tick sampled is commanded and the next tick's is the end's:
+                    // dropping it a tick early would leave a residual acceleration that the
+                    // jerk check sees (the end of a track is then as smooth as at full rate).
+                    let end = (self.track.len() - 1) as f64;
+                    finished = self.cursor >= end || (self.stop_t0.is_some() && self.rate <= 1e-9);
+                    self.cursor = (self.cursor + self.rate).min(end);
                 }
                 if finished {
                     self.ref_qd = [0.0; DOF];
@@ -889,18 +921,15 @@ impl Controller {
             self.release_requested = false;
             self.begin_release(now);
         }
-        if self.release_requested
-            && self.cfg.stop_approach_at_goal
-            && self.phase == Phase::Approach
-            && self.stop_t0.is_none()
+        if self.release_requested && self.cfg.stop_approach_at_goal && self.phase == Phase::Approach
         {
             // A new grasp's approach that has moved the part to the goal stops smoothly along
             // its track instead of going on into the part.
-            self.stop_t0 = Some(now);
+            self.begin_stop(now);
         }
-        if self.release_requested && self.phase == Phase::Articulate && self.stop_t0.is_none() {
+        if self.release_requested && self.phase == Phase::Articulate {
             // Decelerate smoothly along the current segment; the release follows when it stops.
-            self.stop_t0 = Some(now);
+            self.begin_stop(now);
         }
         // Grasp monitoring while holding.
         // The jaws close further when the part slips out, and open when the gripper lets go.
