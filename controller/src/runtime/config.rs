@@ -271,7 +271,7 @@ impl Default for ControllerConfig {
             gripper_time_s: 0.6,
             grasp_min_opening_m: 0.002,
             grasp_slip_m: 0.003,
-            max_regrasps: 2,
+            max_regrasps: 4,
             regrasp_at_reach_end: true,
             revise_prismatic_type: false,
             revise_prismatic_type_after_failure: true,
