@@ -7,6 +7,7 @@
 
 mod common;
 
+use flowbot_controller::motion::PathLimits;
 use flowbot_controller::runtime::{ControllerConfig, Phase, TickStatus};
 
 /// What one episode commanded.
@@ -22,12 +23,12 @@ struct Outcome {
     after_segment: Option<([f64; 7], [f64; 7])>,
 }
 
-/// A drawer pulled along −x, the arm tracking perfectly. With `release_at_tick`, the release is
+/// A drawer pulled along −x with `cfg`, the arm tracking perfectly. With `release_at_tick`, the release is
 /// asked for that many ticks into the first articulation segment (as the twin does when the
 /// part reaches the goal); without, the run stops after the first segment.
-fn run(release_at_tick: Option<usize>) -> Outcome {
+fn run(cfg: ControllerConfig, release_at_tick: Option<usize>) -> Outcome {
     let jerk_limit_rad_s3 = common::sawyer().limits.jerk_rad_s3;
-    let (mut ctrl, mut state) = common::started(ControllerConfig::default());
+    let (mut ctrl, mut state) = common::started(cfg);
     let (pts, mask) = common::panel_with_handle();
     let mut perception = common::UniformSlide([-1.0, 0.0, 0.0]);
     let mut phases = Vec::new();
@@ -82,7 +83,7 @@ fn run(release_at_tick: Option<usize>) -> Outcome {
 #[test]
 fn when_the_track_ends_during_a_smooth_stop_expect_rest_on_its_last_sample_within_the_jerk_limits()
 {
-    let full = run(None);
+    let full = run(ControllerConfig::default(), None);
     let n = full.first_segment_ticks;
     assert!(n > 1000, "the first segment lasts {n} ticks");
     let (end_q, end_qd) = full.after_segment.expect("the first segment ends");
@@ -91,7 +92,7 @@ fn when_the_track_ends_during_a_smooth_stop_expect_rest_on_its_last_sample_withi
     // asked for less than 0.4 s before the segment's end is cut short by it, at every fractional
     // track position the slowed playback passes.
     for back in (15..400).step_by(7) {
-        let o = run(Some(n - back));
+        let o = run(ControllerConfig::default(), Some(n - back));
         let at = format!("release {back} ticks before the segment's end");
         assert!(
             !matches!(o.status, TickStatus::Fault(_)),
@@ -116,4 +117,35 @@ fn when_the_track_ends_during_a_smooth_stop_expect_rest_on_its_last_sample_withi
             o.worst_jerk_ratio
         );
     }
+}
+
+#[test]
+fn when_a_fast_segment_stops_expect_a_stop_longer_than_the_shortest_within_the_jerk_limits() {
+    // A pull six times the default path speed, stopped a quarter into its segment: the joints
+    // move fast enough that a stop of the shortest length (0.8 s) would add more jerk or
+    // acceleration than the 10 % of a joint's limits that the track (planned within 90 %)
+    // leaves. (On this segment the track's own jerk is low there, so even the shortest stop
+    // would have stayed within the limits; the stop's length does not count on that.)
+    let cfg = ControllerConfig {
+        path: PathLimits {
+            speed_m_s: 0.5,
+            acceleration_m_s2: 1.5,
+            jerk_m_s3: 15.0,
+            ..PathLimits::default()
+        },
+        horizon_steps: 10,
+        prismatic_step_m: 0.04,
+        ..ControllerConfig::default()
+    };
+    let full = run(cfg.clone(), None);
+    let n = full.first_segment_ticks;
+    let o = run(cfg, Some(n / 4));
+    assert!(!matches!(o.status, TickStatus::Fault(_)), "{:?}", o.status);
+    let stop_ticks = o.first_segment_ticks - n / 4;
+    assert!(
+        o.worst_jerk_ratio <= 1.0,
+        "jerk {:.3} of the limit",
+        o.worst_jerk_ratio
+    );
+    assert!(stop_ticks > 800, "the stop lasted {stop_ticks} ticks");
 }
