@@ -1,5 +1,6 @@
-//! Timing of FlowProjNet: inference per observation with 1 thread and all threads, one training
-//! step, peak memory. Prints figures; asserts nothing.
+//! Timing of FlowProjNet: the neighbourhood geometry of one cloud, inference per observation
+//! with 1 thread and all threads (the perception's plain forward pass, and burn's forward pass of
+//! the same network beside it), one training step, peak memory. Prints figures; asserts nothing.
 //!
 //! `cargo run --release -p flowbot-flowprojnet --features train --example bench -- [BATCH] [STEPS] [CONFIG]`
 //!
@@ -13,7 +14,8 @@ use burn::optim::AdamConfig;
 use burn::tensor::Device;
 use flowbot_controller::perception::{Perception, PerceptionInput};
 use flowbot_flowprojnet::config::ModelConfig;
-use flowbot_flowprojnet::input::NetInput;
+use flowbot_flowprojnet::geometry::{CloudGeometry, ball_query, sample_centroids, three_nn};
+use flowbot_flowprojnet::inference::predict_batch;
 use flowbot_flowprojnet::loss::LossConfig;
 use flowbot_flowprojnet::model::FlowProjNet;
 use flowbot_flowprojnet::synthetic::cabinet;
@@ -47,27 +49,45 @@ fn cpu_time_s() -> f64 {
     (tick(11) + tick(12)) / 100.0
 }
 
-fn stats(mut v: Vec<f64>) -> (f64, f64) {
+/// (mean, median, minimum).
+fn stats(mut v: Vec<f64>) -> (f64, f64, f64) {
     v.sort_by(|a, b| a.total_cmp(b));
-    (v.iter().sum::<f64>() / v.len() as f64, v[v.len() / 2])
+    (v.iter().sum::<f64>() / v.len() as f64, v[v.len() / 2], v[0])
 }
 
-/// (mean wall, median wall, CPU per run) [ms] of an ensemble of `networks` networks (1: one).
+/// Wall times [ms] of `runs` calls of `f` after 3 warm-up calls, and the CPU time per call [ms].
+fn time_calls(runs: usize, mut f: impl FnMut()) -> ((f64, f64, f64), f64) {
+    for _ in 0..3 {
+        f();
+    }
+    let cpu0 = cpu_time_s();
+    let times: Vec<f64> = (0..runs)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    let cpu = (cpu_time_s() - cpu0) * 1e3 / runs as f64;
+    (stats(times), cpu)
+}
+
+/// ((mean, median, minimum) wall, CPU per run) [ms] of an ensemble of `networks` networks (1: one).
 fn time_perception(
     threads: usize,
     networks: usize,
     cfg: &ModelConfig,
     cloud: &LabelledCloud,
     runs: usize,
-) -> (f64, f64, f64) {
+) -> ((f64, f64, f64), f64) {
     let device = Device::flex();
     device.seed(1);
     let model = FlowProjNet::new(cfg, &device).expect("config");
-    let mut p = FlowProjNetPerception::new(model, cfg.clone());
+    let mut p = FlowProjNetPerception::new(&model, cfg).expect("plain copy");
     for _ in 1..networks {
         let member = FlowProjNet::new(cfg, &device).expect("config");
         p = p
-            .with_member(FlowProjNetPerception::new(member, cfg.clone()))
+            .with_member(FlowProjNetPerception::new(&member, cfg).expect("plain copy"))
             .expect("member");
     }
     let mut p = p.with_threads(threads).expect("pool");
@@ -82,20 +102,31 @@ fn time_perception(
         mask: &cloud.input.mask,
         camera_position: [2.0, 0.0, 1.5],
     };
-    for _ in 0..3 {
+    time_calls(runs, || {
         p.predict(&input).expect("predict");
-    }
-    let cpu0 = cpu_time_s();
-    let times: Vec<f64> = (0..runs)
-        .map(|_| {
-            let t = Instant::now();
-            p.predict(&input).expect("predict");
-            t.elapsed().as_secs_f64() * 1e3
+    })
+}
+
+/// The same for burn's forward pass of one network on one cloud (geometry and packing included).
+fn time_burn_forward(
+    threads: usize,
+    cfg: &ModelConfig,
+    cloud: &LabelledCloud,
+    runs: usize,
+) -> ((f64, f64, f64), f64) {
+    let device = Device::flex();
+    device.seed(1);
+    let model = FlowProjNet::new(cfg, &device).expect("config");
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool");
+    let one = [cloud.input.clone()];
+    pool.install(|| {
+        time_calls(runs, || {
+            predict_batch(&model, cfg, &one, &device).expect("predict");
         })
-        .collect();
-    let cpu = (cpu_time_s() - cpu0) * 1e3 / runs as f64;
-    let (mean, median) = stats(times);
-    (mean, median, cpu)
+    })
 }
 
 fn main() {
@@ -124,25 +155,47 @@ fn main() {
         cfg.num_points
     );
 
-    // Geometry preparation alone (one cloud, this thread's pool).
-    let one = [cloud.input.clone()];
-    let t = Instant::now();
-    for _ in 0..20 {
-        NetInput::build(&one, &cfg, &Device::flex()).expect("input");
-    }
+    // Geometry alone (one cloud, this thread): FPS, ball queries, 3-nearest-neighbour weights.
+    let valid = cloud.input.num_valid;
+    let ((g_mean, g_median, g_min), _) = time_calls(50, || {
+        CloudGeometry::build(&cloud.input.points, valid, &cfg);
+    });
+    println!("geometry, 1 cloud: mean {g_mean:.2} ms, median {g_median:.2} ms, min {g_min:.2} ms");
+    // Its parts, level 1 (the largest): FPS of the centroids, their ball query, the 3 nearest
+    // centroids of every point.
+    let pts = &cloud.input.points;
+    let m1 = cfg.level1_points();
+    let ((fps_ms, _, _), _) = time_calls(50, || {
+        sample_centroids(pts, valid, m1);
+    });
+    let c1: Vec<[f32; 3]> = sample_centroids(pts, valid, m1)
+        .iter()
+        .map(|&i| pts[i])
+        .collect();
+    let ((ball_ms, _, _), _) = time_calls(50, || {
+        ball_query(pts, valid, &c1, cfg.sa1.radius_m, cfg.sa1.neighbours);
+    });
+    let ((nn_ms, _, _), _) = time_calls(50, || {
+        three_nn(pts, &c1);
+    });
     println!(
-        "geometry + packing, 1 cloud: {:.2} ms",
-        t.elapsed().as_secs_f64() * 1e3 / 20.0
+        "  level 1, mean: FPS {fps_ms:.2} ms, ball query {ball_ms:.2} ms, 3 nearest centroids {nn_ms:.2} ms"
     );
 
     for networks in [1, 2] {
         for threads in [1, all] {
-            let (mean, median, cpu) = time_perception(threads, networks, &cfg, &cloud, 100);
+            let ((mean, median, min), cpu) = time_perception(threads, networks, &cfg, &cloud, 100);
             println!(
-                "inference, {networks} network(s), {threads} thread(s): wall mean {mean:.2} ms, median {median:.2} ms; CPU {cpu:.2} ms per {}-point observation",
+                "inference, {networks} network(s), {threads} thread(s): wall mean {mean:.2} ms, median {median:.2} ms, min {min:.2} ms; CPU {cpu:.2} ms per {}-point observation",
                 cfg.num_points
             );
         }
+    }
+    for threads in [1, all] {
+        let ((mean, median, min), cpu) = time_burn_forward(threads, &cfg, &cloud, 50);
+        println!(
+            "burn's forward pass of the same network (for comparison), 1 cloud, {threads} thread(s): wall mean {mean:.2} ms, median {median:.2} ms, min {min:.2} ms; CPU {cpu:.2} ms",
+        );
     }
 
     rayon::ThreadPoolBuilder::new()
@@ -171,7 +224,7 @@ fn main() {
         times.push(t.elapsed().as_secs_f64());
     }
     let cpu = (cpu_time_s() - cpu0) / steps as f64;
-    let (mean, median) = stats(times);
+    let (mean, median, _) = stats(times);
     println!("training step CPU time (all threads): {cpu:.3} s");
     println!(
         "training step, batch {batch} x {} points, {all} thread(s): mean {:.3} s, median {:.3} s ({:.1} samples/s)",

@@ -35,6 +35,40 @@ fn dist2(a: &[f32; 3], b: &[f32; 3]) -> f32 {
     d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
 }
 
+/// Coordinates split by axis, so that the distance loops below vectorise.
+struct Columns {
+    x: Vec<f32>,
+    y: Vec<f32>,
+    z: Vec<f32>,
+}
+
+impl Columns {
+    fn new(points: &[[f32; 3]]) -> Self {
+        Columns {
+            x: points.iter().map(|p| p[0]).collect(),
+            y: points.iter().map(|p| p[1]).collect(),
+            z: points.iter().map(|p| p[2]).collect(),
+        }
+    }
+
+    /// `out[i] = dist2(points[start + i], c)` for `i < out.len()`, with [`dist2`]'s arithmetic.
+    fn dist2_into(&self, c: &[f32; 3], start: usize, out: &mut [f32]) {
+        let end = start + out.len();
+        let (x, y, z) = (
+            &self.x[start..end],
+            &self.y[start..end],
+            &self.z[start..end],
+        );
+        for (((o, &px), &py), &pz) in out.iter_mut().zip(x).zip(y).zip(z) {
+            let d = [px - c[0], py - c[1], pz - c[2]];
+            *o = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+        }
+    }
+}
+
+/// Points whose distances are computed at once by the ball query.
+const BALL_CHUNK: usize = 64;
+
 /// Ball query: for every centre, the first `k` of the first `valid` `points` (in index order)
 /// within `radius_m`, padded to `k` by repeating the first one found (PointNet++ semantics). A
 /// centre with no point in the ball gets its nearest point. Returns `centres.len() · k` indices.
@@ -46,17 +80,25 @@ pub fn ball_query(
     k: usize,
 ) -> Vec<usize> {
     let valid = valid.min(points.len());
+    let cols = Columns::new(&points[..valid]);
     let r2 = radius_m * radius_m;
     let mut out = Vec::with_capacity(centres.len() * k);
+    let mut d2 = [0f32; BALL_CHUNK];
     for c in centres {
         let start = out.len();
-        for (j, p) in points[..valid].iter().enumerate() {
-            if dist2(p, c) <= r2 {
-                out.push(j);
-                if out.len() - start == k {
-                    break;
+        let mut first = 0;
+        'scan: while first < valid {
+            let len = BALL_CHUNK.min(valid - first);
+            cols.dist2_into(c, first, &mut d2[..len]);
+            for (i, &d) in d2[..len].iter().enumerate() {
+                if d <= r2 {
+                    out.push(first + i);
+                    if out.len() - start == k {
+                        break 'scan;
+                    }
                 }
             }
+            first += len;
         }
         if out.len() == start {
             let nearest = (0..valid)
@@ -77,13 +119,15 @@ pub fn ball_query(
 /// Returns `(indices, weights)`, each `targets.len() · 3`.
 pub fn three_nn(targets: &[[f32; 3]], sources: &[[f32; 3]]) -> (Vec<usize>, Vec<f32>) {
     const EPS_M: f32 = 1e-8;
+    let cols = Columns::new(sources);
+    let mut d2 = vec![0f32; sources.len()];
     let mut idx = Vec::with_capacity(targets.len() * INTERPOLATION_NEIGHBOURS);
     let mut w = Vec::with_capacity(targets.len() * INTERPOLATION_NEIGHBOURS);
     for t in targets {
+        cols.dist2_into(t, 0, &mut d2);
         // (squared distance, index), kept sorted ascending; ties keep the lower index.
         let mut best = [(f32::INFINITY, 0usize); INTERPOLATION_NEIGHBOURS];
-        for (j, s) in sources.iter().enumerate() {
-            let d = dist2(t, s);
+        for (j, &d) in d2.iter().enumerate() {
             if d < best[INTERPOLATION_NEIGHBOURS - 1].0 {
                 let mut pos = INTERPOLATION_NEIGHBOURS - 1;
                 while pos > 0 && d < best[pos - 1].0 {
@@ -98,7 +142,7 @@ pub fn three_nn(targets: &[[f32; 3]], sources: &[[f32; 3]]) -> (Vec<usize>, Vec<
                 best[i] = best[0];
             }
         }
-        let recip: Vec<f32> = best.iter().map(|(d, _)| 1.0 / (d.sqrt() + EPS_M)).collect();
+        let recip = best.map(|(d, _)| 1.0 / (d.sqrt() + EPS_M));
         let total: f32 = recip.iter().sum();
         for (i, (_, j)) in best.iter().enumerate() {
             idx.push(*j);

@@ -40,6 +40,36 @@ pub enum InferenceError {
     },
 }
 
+/// A forward pass over a batch of clouds: burn's ([`BurnForward`], the one training runs) or the
+/// plain one the robot runs ([`crate::plain::PlainFlowProjNet`]).
+pub trait BatchForward: Sync {
+    /// The network configuration.
+    fn config(&self) -> &ModelConfig;
+    /// One prediction per cloud, in order.
+    fn predict_batch(&self, clouds: &[CloudInput]) -> Result<Vec<CloudPrediction>, InferenceError>;
+}
+
+/// burn's forward pass of a network on `device` as a [`BatchForward`].
+#[derive(Debug, Clone, Copy)]
+pub struct BurnForward<'a> {
+    /// The network (on a device without autodiff, or `model.valid()`).
+    pub model: &'a FlowProjNet,
+    /// Its configuration.
+    pub cfg: &'a ModelConfig,
+    /// The device it is on.
+    pub device: &'a Device,
+}
+
+impl BatchForward for BurnForward<'_> {
+    fn config(&self) -> &ModelConfig {
+        self.cfg
+    }
+
+    fn predict_batch(&self, clouds: &[CloudInput]) -> Result<Vec<CloudPrediction>, InferenceError> {
+        predict_batch(self.model, self.cfg, clouds, self.device)
+    }
+}
+
 /// Run `model` (on a device without autodiff, or `model.valid()`) over `clouds`.
 pub fn predict_batch(
     model: &FlowProjNet,

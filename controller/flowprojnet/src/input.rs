@@ -122,7 +122,7 @@ pub fn check_cloud(cloud: usize, c: &CloudInput, cfg: &ModelConfig) -> Result<()
 
 /// Mean of the valid points, or of the valid part points with [`InputCentre::Part`] when there
 /// are any.
-fn centre_of(c: &CloudInput, centre: InputCentre) -> [f32; 3] {
+pub(crate) fn centre_of(c: &CloudInput, centre: InputCentre) -> [f32; 3] {
     let valid = c.num_valid.clamp(1, c.points.len());
     let mean = |only_part: bool| {
         let mut s = [0f64; 3];

@@ -14,6 +14,7 @@ pub mod metrics;
 pub mod model;
 pub mod model_ensemble;
 pub mod perception;
+pub mod plain;
 pub mod synthetic;
 #[cfg(feature = "train")]
 pub mod trainer;

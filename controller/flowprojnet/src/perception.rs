@@ -1,4 +1,4 @@
-//! [`Perception`] backed by FlowProjNet on the `flex` CPU backend.
+//! [`Perception`] backed by FlowProjNet, run by the plain forward pass ([`crate::plain`]).
 //!
 //! The controller's cloud may have any size: more points than the network takes are reduced with
 //! farthest point sampling and every input point takes the outputs of its nearest sampled point;
@@ -13,30 +13,29 @@ use flowbot_controller::sampling::farthest_point_sampling;
 use rayon::prelude::*;
 
 use crate::config::ModelConfig;
-use crate::inference::CloudPrediction;
+use crate::inference::{CloudPrediction, InferenceError};
 use crate::input::CloudInput;
 use crate::model::FlowProjNet;
 use crate::model_ensemble::{EnsembleError, MAX_MEMBERS, mean_prediction};
+use crate::plain::PlainFlowProjNet;
 use crate::view_ensemble::{ViewRollError, predict_view_ensemble, validate_rolls};
 use crate::weights::{self, WeightsError};
 
 /// FlowProjNet perception.
 pub struct FlowProjNetPerception {
-    model: FlowProjNet,
-    cfg: ModelConfig,
-    device: Device,
+    net: PlainFlowProjNet,
     pool: Option<rayon::ThreadPool>,
     name: String,
     view_rolls_rad: Vec<f32>,
     /// Further networks whose predictions are averaged with the first one's
     /// ([`crate::model_ensemble`]).
-    members: Vec<(FlowProjNet, ModelConfig)>,
+    members: Vec<PlainFlowProjNet>,
 }
 
 impl std::fmt::Debug for FlowProjNetPerception {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("FlowProjNetPerception")
-            .field("cfg", &self.cfg)
+            .field("cfg", self.net.config())
             .field(
                 "threads",
                 &self.pool.as_ref().map(|p| p.current_num_threads()),
@@ -48,17 +47,16 @@ impl std::fmt::Debug for FlowProjNetPerception {
 }
 
 impl FlowProjNetPerception {
-    /// Wrap a network (on a device without autodiff).
-    pub fn new(model: FlowProjNet, cfg: ModelConfig) -> Self {
-        FlowProjNetPerception {
-            model,
-            cfg,
-            device: Device::flex(),
+    /// Wrap a network (on a device without autodiff): its weights are copied for the plain
+    /// forward pass.
+    pub fn new(model: &FlowProjNet, cfg: &ModelConfig) -> Result<Self, InferenceError> {
+        Ok(FlowProjNetPerception {
+            net: PlainFlowProjNet::from_model(model, cfg)?,
             pool: None,
             name: "flowprojnet".to_string(),
             view_rolls_rad: vec![0.0],
             members: Vec::new(),
-        }
+        })
     }
 
     /// Average every prediction with `other`'s network (and its own members): a model ensemble
@@ -66,18 +64,19 @@ impl FlowProjNetPerception {
     /// costs one more forward pass per observation; the view rolls apply to every member.
     pub fn with_member(mut self, other: FlowProjNetPerception) -> Result<Self, EnsembleError> {
         let index = self.ensemble_size();
-        if other.cfg.num_points != self.cfg.num_points {
+        let (expected, got) = (self.cfg().num_points, other.cfg().num_points);
+        if got != expected {
             return Err(EnsembleError::NumPoints {
                 index,
-                expected: self.cfg.num_points,
-                got: other.cfg.num_points,
+                expected,
+                got,
             });
         }
         let total = index + other.ensemble_size();
         if total > MAX_MEMBERS {
             return Err(EnsembleError::TooMany(total));
         }
-        self.members.push((other.model, other.cfg));
+        self.members.push(other.net);
         self.members.extend(other.members);
         Ok(self)
     }
@@ -105,7 +104,10 @@ impl FlowProjNetPerception {
     pub fn load(file: &Path) -> Result<Self, WeightsError> {
         let device = Device::flex();
         let (model, cfg) = weights::load(file, &device)?;
-        Ok(Self::new(model, cfg))
+        Self::new(&model, &cfg).map_err(|e| WeightsError::Plain {
+            file: file.to_path_buf(),
+            reason: e.to_string(),
+        })
     }
 
     /// Run every prediction in a private pool of `threads` threads (1: single-threaded, as on
@@ -121,14 +123,21 @@ impl FlowProjNetPerception {
 
     /// The network configuration.
     pub fn config(&self) -> &ModelConfig {
-        &self.cfg
+        self.net.config()
+    }
+
+    fn cfg(&self) -> &ModelConfig {
+        self.net.config()
     }
 
     /// Load the weights that ship with the project ([`crate::weights::EMBEDDED`]).
     pub fn embedded() -> Result<Self, WeightsError> {
         let device = Device::flex();
         let (model, cfg) = weights::load_embedded(&device)?;
-        Ok(Self::new(model, cfg))
+        Self::new(&model, &cfg).map_err(|e| WeightsError::Plain {
+            file: weights::EMBEDDED_NAME.into(),
+            reason: e.to_string(),
+        })
     }
 
     /// Predict through a shared reference (the network is read-only), e.g. from several
@@ -160,7 +169,7 @@ impl FlowProjNetPerception {
                 "input point {i} is not finite"
             )));
         }
-        let n = self.cfg.num_points;
+        let n = self.cfg().num_points;
         let len = pts.len();
         let sampled: Vec<usize> = if len > n {
             farthest_point_sampling(pts, n, 0)
@@ -176,22 +185,15 @@ impl FlowProjNetPerception {
             num_valid: len.min(n),
         };
         let camera = input.camera_position.map(|v| v as f32);
-        let predict = |model: &FlowProjNet, cfg: &ModelConfig| {
-            predict_view_ensemble(
-                model,
-                cfg,
-                &cloud,
-                camera,
-                &self.view_rolls_rad,
-                &self.device,
-            )
-            .map_err(|e| PerceptionError::Failed(e.to_string()))
+        let predict = |net: &PlainFlowProjNet| {
+            predict_view_ensemble(net, &cloud, camera, &self.view_rolls_rad)
+                .map_err(|e| PerceptionError::Failed(e.to_string()))
         };
-        let mut pred: CloudPrediction = predict(&self.model, &self.cfg)?;
+        let mut pred: CloudPrediction = predict(&self.net)?;
         if !self.members.is_empty() {
             let mut all = vec![pred];
-            for (model, cfg) in &self.members {
-                all.push(predict(model, cfg)?);
+            for net in &self.members {
+                all.push(predict(net)?);
             }
             pred = mean_prediction(&all).ok_or_else(|| {
                 PerceptionError::Failed(

@@ -6,13 +6,9 @@
 //! the inverse roll, differ a little; their mean per point, and the mean of the type logits, is
 //! the ensemble's prediction. Points keep their order, so the outputs line up with the input.
 
-use burn::tensor::Device;
-
 use crate::augment::{apply, rotation};
-use crate::config::ModelConfig;
-use crate::inference::{CloudPrediction, InferenceError, predict_batch};
+use crate::inference::{BatchForward, CloudPrediction, InferenceError};
 use crate::input::CloudInput;
-use crate::model::FlowProjNet;
 
 /// Largest number of rolled copies in one ensemble.
 pub const MAX_VIEW_ROLLS: usize = 16;
@@ -63,12 +59,10 @@ fn centre_of(c: &CloudInput) -> [f32; 3] {
 /// to the cloud's centre, turn each output back and average. `[0.0]` is the plain prediction.
 /// A camera at the centre itself leaves no line of sight: then every copy is the plain cloud.
 pub fn predict_view_ensemble(
-    model: &FlowProjNet,
-    cfg: &ModelConfig,
+    net: &impl BatchForward,
     cloud: &CloudInput,
     camera_m: [f32; 3],
     rolls_rad: &[f32],
-    device: &Device,
 ) -> Result<CloudPrediction, InferenceError> {
     let c = centre_of(cloud);
     let d = [c[0] - camera_m[0], c[1] - camera_m[1], c[2] - camera_m[2]];
@@ -90,7 +84,7 @@ pub fn predict_view_ensemble(
             out
         })
         .collect();
-    let preds = predict_batch(model, cfg, &copies, device)?;
+    let preds = net.predict_batch(&copies)?;
     let n = cloud.points.len();
     let k = preds.len().max(1) as f32;
     let mut mean = CloudPrediction {

@@ -68,6 +68,14 @@ pub enum WeightsError {
         /// Tensor name.
         tensor: String,
     },
+    /// The loaded network could not be copied for the plain forward pass.
+    #[error("weights {file}: copying the network for the plain forward pass failed: {reason}")]
+    Plain {
+        /// The file.
+        file: PathBuf,
+        /// What failed.
+        reason: String,
+    },
     /// A tensor has the wrong shape.
     #[error("weights {file}: tensor {tensor} has shape {got:?}, the network expects {expected:?}")]
     Shape {

@@ -123,3 +123,76 @@ fn when_geometry_built_expect_sizes_and_indices_in_range() {
         assert!(d2(&pts[j], &c) <= cfg.sa1.radius_m.powi(2) + 1e-6);
     }
 }
+
+/// The scalar ball query and 3-NN with the arithmetic of the vectorised ones (`a − b` per axis,
+/// squares summed x, y, z), so that their results must agree bit for bit: the shipped weights
+/// were trained on the geometry these define.
+fn dist2_ref(a: &[f32; 3], b: &[f32; 3]) -> f32 {
+    let d = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+}
+
+fn ball_query_ref(pts: &[[f32; 3]], centres: &[[f32; 3]], r: f32, k: usize) -> Vec<usize> {
+    let mut out = Vec::new();
+    for c in centres {
+        let mut found: Vec<usize> = (0..pts.len())
+            .filter(|&j| dist2_ref(&pts[j], c) <= r * r)
+            .take(k)
+            .collect();
+        if found.is_empty() {
+            found.push(
+                (0..pts.len())
+                    .min_by(|&a, &b| dist2_ref(&pts[a], c).total_cmp(&dist2_ref(&pts[b], c)))
+                    .unwrap(),
+            );
+        }
+        while found.len() < k {
+            found.push(found[0]);
+        }
+        out.extend(found);
+    }
+    out
+}
+
+fn three_nn_ref(targets: &[[f32; 3]], sources: &[[f32; 3]]) -> (Vec<usize>, Vec<f32>) {
+    let (mut idx, mut w) = (Vec::new(), Vec::new());
+    for t in targets {
+        let mut order: Vec<usize> = (0..sources.len()).collect();
+        // Stable sort: ties keep the lower index.
+        order.sort_by(|&a, &b| dist2_ref(t, &sources[a]).total_cmp(&dist2_ref(t, &sources[b])));
+        let recip: Vec<f32> = order[..3]
+            .iter()
+            .map(|&j| 1.0 / (dist2_ref(t, &sources[j]).sqrt() + 1e-8))
+            .collect();
+        let total: f32 = recip.iter().sum();
+        for i in 0..3 {
+            idx.push(order[i]);
+            w.push(recip[i] / total);
+        }
+    }
+    (idx, w)
+}
+
+#[test]
+fn when_a_full_cloud_is_queried_expect_the_scalar_reference_bit_for_bit() {
+    let cfg = ModelConfig::default();
+    // A cloud of the network's size with a dense clump, so that some balls fill early and others
+    // scan every point.
+    let mut pts = cloud(cfg.num_points, 7);
+    for p in pts.iter_mut().take(300) {
+        *p = [p[0] * 0.1, p[1] * 0.1, p[2] * 0.1];
+    }
+    let centres: Vec<[f32; 3]> = pts.iter().step_by(5).copied().collect();
+    for (r, k) in [(cfg.sa1.radius_m, cfg.sa1.neighbours), (0.02, 32), (0.5, 7)] {
+        assert_eq!(
+            ball_query(&pts, pts.len(), &centres, r, k),
+            ball_query_ref(&pts, &centres, r, k),
+            "radius {r}, k {k}"
+        );
+    }
+    let (idx, w) = three_nn(&pts, &centres);
+    let (want_idx, want_w) = three_nn_ref(&pts, &centres);
+    assert_eq!(idx, want_idx);
+    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&w), bits(&want_w));
+}

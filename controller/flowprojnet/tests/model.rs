@@ -68,7 +68,8 @@ fn when_config_invalid_expect_error_naming_field() {
 fn perception(n: usize) -> FlowProjNetPerception {
     let cfg = ModelConfig::tiny(n);
     let model = FlowProjNet::new(&cfg, &Device::flex()).unwrap();
-    FlowProjNetPerception::new(model, cfg)
+    FlowProjNetPerception::new(&model, &cfg)
+        .unwrap()
         .with_threads(1)
         .unwrap()
 }

@@ -25,7 +25,7 @@ fn network(n: usize) -> (FlowProjNet, ModelConfig) {
 }
 
 fn perception(net: &(FlowProjNet, ModelConfig)) -> FlowProjNetPerception {
-    FlowProjNetPerception::new(net.0.clone(), net.1.clone())
+    FlowProjNetPerception::new(&net.0, &net.1).unwrap()
 }
 
 fn predict(p: &mut FlowProjNetPerception, pts: &[[f64; 3]], mask: &[bool]) -> Vec<[f64; 3]> {

@@ -4,12 +4,16 @@
 use burn::tensor::Device;
 use flowbot_flowprojnet::FlowProjNetPerception;
 use flowbot_flowprojnet::config::ModelConfig;
-use flowbot_flowprojnet::inference::predict_batch;
+use flowbot_flowprojnet::inference::{BurnForward, predict_batch};
 use flowbot_flowprojnet::model::FlowProjNet;
 use flowbot_flowprojnet::synthetic::cabinet;
 use flowbot_flowprojnet::view_ensemble::{ViewRollError, predict_view_ensemble, validate_rolls};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+
+fn burn<'a>(model: &'a FlowProjNet, cfg: &'a ModelConfig, device: &'a Device) -> BurnForward<'a> {
+    BurnForward { model, cfg, device }
+}
 
 /// Rodrigues rotation of `v` about the unit `k` by `a` [rad].
 fn rot(k: [f32; 3], a: f32, v: [f32; 3]) -> [f32; 3] {
@@ -34,8 +38,13 @@ fn when_the_only_roll_is_zero_expect_the_plain_prediction_bit_for_bit() {
         .unwrap()
         .pop()
         .unwrap();
-    let ens =
-        predict_view_ensemble(&model, &cfg, &cloud, [2.0, 0.0, 1.2], &[0.0], &device).unwrap();
+    let ens = predict_view_ensemble(
+        &burn(&model, &cfg, &device),
+        &cloud,
+        [2.0, 0.0, 1.2],
+        &[0.0],
+    )
+    .unwrap();
     assert_eq!(plain, ens);
 }
 
@@ -66,7 +75,8 @@ fn when_two_rolls_are_averaged_expect_each_copy_turned_back_by_its_own_roll() {
         *p = std::array::from_fn(|k| q[k] + c[k]);
     }
     let outs = predict_batch(&model, &cfg, &[cloud.clone(), rolled], &device).unwrap();
-    let ens = predict_view_ensemble(&model, &cfg, &cloud, camera, &[0.0, a], &device).unwrap();
+    let ens =
+        predict_view_ensemble(&burn(&model, &cfg, &device), &cloud, camera, &[0.0, a]).unwrap();
     for i in 0..cloud.points.len() {
         let back_f = rot(sight, -a, outs[1].flow[i]);
         let back_r = rot(sight, -a, outs[1].projection[i]);
@@ -100,7 +110,8 @@ fn when_roll_lists_are_empty_too_long_or_not_finite_expect_errors_naming_them() 
     validate_rolls(&[0.0, 0.5, -0.5]).unwrap();
     let cfg = ModelConfig::tiny(32);
     let model = FlowProjNet::new(&cfg, &Device::flex()).unwrap();
-    let err = FlowProjNetPerception::new(model, cfg)
+    let err = FlowProjNetPerception::new(&model, &cfg)
+        .unwrap()
         .with_view_rolls(&[f32::INFINITY])
         .unwrap_err();
     assert!(err.to_string().contains("angle 0"), "{err}");

@@ -6,16 +6,17 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::Args;
 use flowbot_controller::runtime::ControllerConfig;
+use flowbot_flowprojnet::LabelledCloud;
 use flowbot_flowprojnet::burn::tensor::Device;
-use flowbot_flowprojnet::inference::{CloudPrediction, predict_batch};
+use flowbot_flowprojnet::inference::CloudPrediction;
 use flowbot_flowprojnet::input::CloudInput;
 use flowbot_flowprojnet::metrics::{
     MetricsSummary, SampleMetrics, markdown_table, sample_metrics, summarise,
 };
 use flowbot_flowprojnet::model_ensemble::mean_prediction;
+use flowbot_flowprojnet::plain::PlainFlowProjNet;
 use flowbot_flowprojnet::view_ensemble::{predict_view_ensemble, validate_rolls};
 use flowbot_flowprojnet::weights;
-use flowbot_flowprojnet::{FlowProjNet, LabelledCloud, ModelConfig};
 use rayon::prelude::*;
 
 use crate::training::data;
@@ -77,7 +78,9 @@ impl MetricsCmd {
             anyhow::bail!("option --max-joint-fraction: {f} is not within [0, 1]");
         }
         let device = Device::flex();
-        let (model, cfg) = weights::load(&self.weights, &device)?;
+        let (burn_model, cfg) = weights::load(&self.weights, &device)?;
+        let model = PlainFlowProjNet::from_model(&burn_model, &cfg)
+            .with_context(|| format!("weights {}", self.weights.display()))?;
         let index = data::index(&self.data)?;
         if index.num_points != cfg.num_points {
             anyhow::bail!(
@@ -99,7 +102,10 @@ impl MetricsCmd {
                     cfg.num_points
                 );
             }
-            members.push((m, c));
+            members.push(
+                PlainFlowProjNet::from_model(&m, &c)
+                    .with_context(|| format!("weights {}", f.display()))?,
+            );
         }
         let mut split = data::load_split(&self.data, &index, &self.split)?;
         if let Some(f) = self.max_joint_fraction {
@@ -128,24 +134,22 @@ impl MetricsCmd {
         validate_rolls(&rolls).context("option --view-rolls-deg")?;
         let plain = rolls == [0.0];
         let mut per_sample: Vec<SampleMetrics> = Vec::with_capacity(split.clouds.len());
-        let predict = |model: &FlowProjNet, cfg: &ModelConfig, chunk: &[LabelledCloud]| {
+        let predict = |net: &PlainFlowProjNet, chunk: &[LabelledCloud]| {
             if plain {
                 let inputs: Vec<CloudInput> = chunk.iter().map(|c| c.input.clone()).collect();
-                predict_batch(model, cfg, &inputs, &device)
+                net.predict_batch(&inputs)
             } else {
                 chunk
                     .iter()
-                    .map(|c| {
-                        predict_view_ensemble(model, cfg, &c.input, c.camera_m, &rolls, &device)
-                    })
+                    .map(|c| predict_view_ensemble(net, &c.input, c.camera_m, &rolls))
                     .collect::<Result<Vec<_>, _>>()
             }
         };
         for chunk in split.clouds.chunks(self.batch.max(1)) {
-            let mut preds = predict(&model, &cfg, chunk)?;
+            let mut preds = predict(&model, chunk)?;
             if !members.is_empty() {
                 let all = std::iter::once(Ok(preds))
-                    .chain(members.iter().map(|(m, c)| predict(m, c, chunk)))
+                    .chain(members.iter().map(|m| predict(m, chunk)))
                     .collect::<Result<Vec<_>, _>>()?;
                 preds = (0..chunk.len())
                     .map(|i| {
