@@ -44,7 +44,18 @@ pub enum Aggregation {
         /// Fraction of points dropped, in [0, 0.9].
         trim_fraction: f64,
     },
+    /// Revolute origin as the mean of the per-point origins p + r̃ weighted by
+    /// (|r̃| + 0.01 m)^−`power`: points near the axis, whose projections are short, count more
+    /// (a projection whose error grows with its length gives them the smaller error). The axis
+    /// direction and prismatic estimates are aggregated as with [`Aggregation::Mean`].
+    InverseRadius {
+        /// Exponent, in [0, 4]; 0 is the plain mean.
+        power: f64,
+    },
 }
+
+/// Added to |r̃| in [`Aggregation::InverseRadius`]'s weights [m].
+const INVERSE_RADIUS_SOFTENING_M: f64 = 0.01;
 
 /// Inference settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -121,6 +132,15 @@ impl InferenceConfig {
                 "inference.aggregation.trim_fraction",
                 trim_fraction,
                 "must be within 0 … 0.9",
+            ));
+        }
+        if let Aggregation::InverseRadius { power } = self.aggregation
+            && !(power.is_finite() && (0.0..=4.0).contains(&power))
+        {
+            return Err((
+                "inference.aggregation.power",
+                power,
+                "must be within 0 … 4",
             ));
         }
         Ok(())
@@ -313,7 +333,7 @@ fn aggregate_dirs(
 ) -> Result<(Vector3<f64>, Vec<bool>), InferenceError> {
     let med = median3(dirs);
     let center = match cfg.aggregation {
-        Aggregation::Mean => mean3(dirs.iter().copied()).0,
+        Aggregation::Mean | Aggregation::InverseRadius { .. } => mean3(dirs.iter().copied()).0,
         Aggregation::Median => med,
         Aggregation::Trimmed { trim_fraction } => {
             let m = med
@@ -436,6 +456,16 @@ fn infer_revolute(
     let med_foot = median3(&feet);
     let origin = match cfg.aggregation {
         Aggregation::Mean => mean3(feet.iter().copied()).0,
+        Aggregation::InverseRadius { power } => {
+            let (mut sum, mut total) = (Vector3::zeros(), 0.0);
+            for (foot, &i) in feet.iter().zip(&used) {
+                let radius_m = (foot - Vector3::from(points[i])).norm();
+                let w = (radius_m + INVERSE_RADIUS_SOFTENING_M).powf(-power);
+                sum += foot * w;
+                total += w;
+            }
+            sum / total
+        }
         Aggregation::Median => med_foot,
         Aggregation::Trimmed { trim_fraction } => {
             let mut dev: Vec<(f64, usize)> = feet

@@ -87,13 +87,14 @@ fn when_labels_are_exact_expect_revolute_axis_and_origin_recovered_in_every_mode
         Aggregation::Mean,
         Aggregation::Median,
         Aggregation::Trimmed { trim_fraction: 0.2 },
+        Aggregation::InverseRadius { power: 1.5 },
     ];
     for case in 0..cases() {
         let n = rng.random_range(12..60);
         let part = revolute_part(&mut rng, n);
         let cfg = InferenceConfig {
             mode: modes[case % 2],
-            aggregation: aggs[case % 3],
+            aggregation: aggs[(case / 2) % 4],
             twist_axis_weight: [0.0, 0.5, 1.0][case % 5 % 3],
             ..Default::default()
         };
@@ -312,6 +313,43 @@ fn when_a_quarter_of_the_mask_is_wrong_part_points_expect_robust_aggregation_to_
     assert!(
         err_trim < 0.5 * err_mean,
         "trimmed {err_trim} vs mean {err_mean}"
+    );
+}
+
+#[test]
+fn when_projection_errors_grow_with_the_radius_expect_inverse_radius_weights_to_beat_the_mean() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (mut err_mean, mut err_inv) = (0.0, 0.0);
+    for _ in 0..200 {
+        let mut part = revolute_part(&mut rng, 40);
+        // Each projection off by up to 30 % of its length, in a random direction.
+        for i in 0..40 {
+            let r = Vector3::from(part.proj[i]);
+            let noisy = r + unit(&mut rng) * (r.norm() * rng.random_range(0.0..0.3));
+            part.proj[i] = [noisy.x, noisy.y, noisy.z];
+        }
+        let run = |aggregation| {
+            let cfg = InferenceConfig {
+                aggregation,
+                ..Default::default()
+            };
+            let e = infer(
+                &part.points,
+                &part.flow,
+                &part.proj,
+                &part.mask,
+                ArticulationType::Revolute,
+                &cfg,
+            )
+            .unwrap();
+            line_distance(&e.origin, &part.origin, &part.axis)
+        };
+        err_mean += run(Aggregation::Mean);
+        err_inv += run(Aggregation::InverseRadius { power: 2.0 });
+    }
+    assert!(
+        err_inv < 0.7 * err_mean,
+        "inverse radius {err_inv} vs mean {err_mean}"
     );
 }
 

@@ -67,6 +67,11 @@ pub struct MetricsCmd {
     /// metrics_<split>_closed.{json,md} instead of metrics_<split>.{json,md}.
     #[arg(long, value_name = "F")]
     max_joint_fraction: Option<f64>,
+    /// Controller configuration (TOML, as `eval --controller-config`) whose `inference` section
+    /// the articulation inference uses (default: the controller's); `--twist-axis-weight` and
+    /// `--prismatic-max-rotational-fraction` override its fields.
+    #[arg(long, value_name = "FILE")]
+    controller_config: Option<PathBuf>,
 }
 
 impl MetricsCmd {
@@ -120,7 +125,16 @@ impl MetricsCmd {
                     .map_or(String::new(), |f| format!(" opened by at most {f}"))
             );
         }
-        let mut inference = ControllerConfig::default().inference;
+        let mut inference = match &self.controller_config {
+            Some(p) => {
+                let text = std::fs::read_to_string(p)
+                    .with_context(|| format!("reading {}", p.display()))?;
+                toml::from_str::<ControllerConfig>(&text)
+                    .with_context(|| format!("controller config {}", p.display()))?
+                    .inference
+            }
+            None => ControllerConfig::default().inference,
+        };
         if let Some(w) = self.twist_axis_weight {
             inference.twist_axis_weight = w;
         }
