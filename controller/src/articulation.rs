@@ -137,11 +137,7 @@ impl InferenceConfig {
         if let Aggregation::InverseRadius { power } = self.aggregation
             && !(power.is_finite() && (0.0..=4.0).contains(&power))
         {
-            return Err((
-                "inference.aggregation.power",
-                power,
-                "must be within 0 … 4",
-            ));
+            return Err(("inference.aggregation.power", power, "must be within 0 … 4"));
         }
         Ok(())
     }

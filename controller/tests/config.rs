@@ -174,7 +174,9 @@ fn when_an_inference_fraction_or_tolerance_is_out_of_range_expect_an_error_namin
     }));
     assert!(msg.contains("inference.aggregation.trim_fraction"), "{msg}");
     for bad in [-0.5, 4.5, f64::NAN] {
-        let msg = refused(with(&|i| i.aggregation = Aggregation::InverseRadius { power: bad }));
+        let msg = refused(with(&|i| {
+            i.aggregation = Aggregation::InverseRadius { power: bad }
+        }));
         assert!(msg.contains("inference.aggregation.power"), "{msg}");
     }
     for good in [0.0, 0.5, 1.0] {
