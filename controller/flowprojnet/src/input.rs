@@ -122,7 +122,7 @@ pub fn check_cloud(cloud: usize, c: &CloudInput, cfg: &ModelConfig) -> Result<()
 
 /// Mean of the valid points, or of the valid part points with [`InputCentre::Part`] when there
 /// are any.
-pub(crate) fn centre_of(c: &CloudInput, centre: InputCentre) -> [f32; 3] {
+fn centre_of(c: &CloudInput, centre: InputCentre) -> [f32; 3] {
     let valid = c.num_valid.clamp(1, c.points.len());
     let mean = |only_part: bool| {
         let mut s = [0f64; 3];
@@ -149,6 +149,23 @@ pub(crate) fn centre_of(c: &CloudInput, centre: InputCentre) -> [f32; 3] {
         InputCentre::Part => mean(true),
     };
     part.or_else(|| mean(false)).unwrap_or([0.0; 3])
+}
+
+/// One cloud centred as `cfg.centre` says, with its neighbourhood structure: (centre [m],
+/// centred points [m], geometry).
+pub(crate) fn prepare(
+    c: &CloudInput,
+    cfg: &ModelConfig,
+) -> ([f32; 3], Vec<[f32; 3]>, CloudGeometry) {
+    let centre = centre_of(c, cfg.centre);
+    let pts: Vec<[f32; 3]> = c
+        .points
+        .iter()
+        .map(|p| [p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]])
+        .collect();
+    let valid = c.num_valid.clamp(1, pts.len());
+    let g = CloudGeometry::build(&pts, valid, cfg);
+    (centre, pts, g)
 }
 
 fn index_tensor(v: Vec<i64>, device: &Device) -> Tensor<1, Int> {
@@ -179,20 +196,8 @@ impl NetInput {
         for (i, c) in clouds.iter().enumerate() {
             check_cloud(i, c, cfg)?;
         }
-        let prepared: Vec<([f32; 3], Vec<[f32; 3]>, CloudGeometry)> = clouds
-            .par_iter()
-            .map(|c| {
-                let centre = centre_of(c, cfg.centre);
-                let pts: Vec<[f32; 3]> = c
-                    .points
-                    .iter()
-                    .map(|p| [p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]])
-                    .collect();
-                let valid = c.num_valid.clamp(1, pts.len());
-                let g = CloudGeometry::build(&pts, valid, cfg);
-                (centre, pts, g)
-            })
-            .collect();
+        let prepared: Vec<([f32; 3], Vec<[f32; 3]>, CloudGeometry)> =
+            clouds.par_iter().map(|c| prepare(c, cfg)).collect();
         let b = clouds.len();
         let (n, m1, m2) = (cfg.num_points, cfg.level1_points(), cfg.level2_points());
         let mut mask = Vec::with_capacity(b * n);

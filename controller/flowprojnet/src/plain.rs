@@ -16,9 +16,9 @@ use burn::tensor::Tensor;
 use rayon::prelude::*;
 
 use crate::config::ModelConfig;
-use crate::geometry::{CloudGeometry, INTERPOLATION_NEIGHBOURS};
+use crate::geometry::INTERPOLATION_NEIGHBOURS;
 use crate::inference::{BatchForward, CloudPrediction, InferenceError};
-use crate::input::{CloudInput, centre_of, check_cloud};
+use crate::input::{CloudInput, check_cloud, prepare};
 use crate::model::{CLASS_OUTPUTS, FeaturePropagation, FlowProjNet, POINT_OUTPUTS, SetAbstraction};
 
 /// Rows of a set abstraction's grouped MLP computed at a time (whole balls only).
@@ -361,14 +361,7 @@ impl PlainFlowProjNet {
     fn predict_cloud(&self, c: &CloudInput) -> CloudPrediction {
         let cfg = &self.cfg;
         let n = cfg.num_points;
-        let centre = centre_of(c, cfg.centre);
-        let pts: Vec<[f32; 3]> = c
-            .points
-            .iter()
-            .map(|p| [p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]])
-            .collect();
-        let valid = c.num_valid.clamp(1, pts.len());
-        let g = CloudGeometry::build(&pts, valid, cfg);
+        let (_, pts, g) = prepare(c, cfg);
         let (m1, m2) = (cfg.level1_points(), cfg.level2_points());
         let mask: Vec<f32> = c.mask.iter().map(|&m| if m { 1.0 } else { 0.0 }).collect();
         let mut skip0 = Vec::with_capacity(n * 4);

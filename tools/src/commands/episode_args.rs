@@ -114,12 +114,7 @@ impl EpisodeArgs {
     /// The controller configuration for `policy`.
     pub fn controller(&self, policy: Policy) -> Result<ControllerConfig> {
         let mut c = match &self.controller_config {
-            Some(p) => {
-                let text = std::fs::read_to_string(p)
-                    .with_context(|| format!("reading {}", p.display()))?;
-                toml::from_str::<ControllerConfig>(&text)
-                    .with_context(|| format!("controller config {}", p.display()))?
-            }
+            Some(p) => read_controller_config(p)?,
             None => ControllerConfig::default(),
         };
         c.policy = policy;
@@ -163,4 +158,13 @@ impl EpisodeArgs {
         e.oracle_noise.seed = seed;
         Ok(e)
     }
+}
+
+/// A controller configuration read from a TOML file (`--controller-config`); the error names
+/// the file.
+pub fn read_controller_config(path: &std::path::Path) -> Result<ControllerConfig> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    toml::from_str::<ControllerConfig>(&text)
+        .with_context(|| format!("controller config {}", path.display()))
 }

@@ -126,13 +126,7 @@ impl MetricsCmd {
             );
         }
         let mut inference = match &self.controller_config {
-            Some(p) => {
-                let text = std::fs::read_to_string(p)
-                    .with_context(|| format!("reading {}", p.display()))?;
-                toml::from_str::<ControllerConfig>(&text)
-                    .with_context(|| format!("controller config {}", p.display()))?
-                    .inference
-            }
+            Some(p) => super::episode_args::read_controller_config(p)?.inference,
             None => ControllerConfig::default().inference,
         };
         if let Some(w) = self.twist_axis_weight {
