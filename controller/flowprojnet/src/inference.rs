@@ -18,6 +18,22 @@ pub struct CloudPrediction {
 }
 
 impl CloudPrediction {
+    /// One cloud's prediction from its per-point output rows (`n · 6`: flow xyz, projection
+    /// xyz) and its type logits.
+    pub fn from_outputs(point: &[f32], logits: [f32; 2]) -> Self {
+        CloudPrediction {
+            flow: point
+                .chunks_exact(POINT_OUTPUTS)
+                .map(|r| [r[0], r[1], r[2]])
+                .collect(),
+            projection: point
+                .chunks_exact(POINT_OUTPUTS)
+                .map(|r| [r[3], r[4], r[5]])
+                .collect(),
+            logits,
+        }
+    }
+
     /// True when the prismatic logit is larger.
     pub fn is_prismatic(&self) -> bool {
         self.logits[1] > self.logits[0]
@@ -98,18 +114,10 @@ pub fn predict_batch(
     let n = cfg.num_points;
     Ok((0..clouds.len())
         .map(|b| {
-            let rows = &point[b * n * POINT_OUTPUTS..(b + 1) * n * POINT_OUTPUTS];
-            CloudPrediction {
-                flow: rows
-                    .chunks_exact(POINT_OUTPUTS)
-                    .map(|r| [r[0], r[1], r[2]])
-                    .collect(),
-                projection: rows
-                    .chunks_exact(POINT_OUTPUTS)
-                    .map(|r| [r[3], r[4], r[5]])
-                    .collect(),
-                logits: [logits[b * CLASS_OUTPUTS], logits[b * CLASS_OUTPUTS + 1]],
-            }
+            CloudPrediction::from_outputs(
+                &point[b * n * POINT_OUTPUTS..(b + 1) * n * POINT_OUTPUTS],
+                [logits[b * CLASS_OUTPUTS], logits[b * CLASS_OUTPUTS + 1]],
+            )
         })
         .collect())
 }

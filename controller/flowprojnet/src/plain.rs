@@ -386,17 +386,7 @@ impl PlainFlowProjNet {
         let logits = head_chain(&self.class_head, glob, 1);
         debug_assert_eq!(point.len(), n * POINT_OUTPUTS);
         debug_assert_eq!(logits.len(), CLASS_OUTPUTS);
-        CloudPrediction {
-            flow: point
-                .chunks_exact(POINT_OUTPUTS)
-                .map(|r| [r[0], r[1], r[2]])
-                .collect(),
-            projection: point
-                .chunks_exact(POINT_OUTPUTS)
-                .map(|r| [r[3], r[4], r[5]])
-                .collect(),
-            logits: [logits[0], logits[1]],
-        }
+        CloudPrediction::from_outputs(&point, [logits[0], logits[1]])
     }
 }
 
