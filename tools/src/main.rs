@@ -9,6 +9,11 @@ use tracing_subscriber::EnvFilter;
 mod commands;
 mod training;
 
+/// mimalloc: burn's CPU backend allocates a tensor for every operation of a training step, and
+/// the perception a buffer per layer (`flowprojnet` README, "Speed and memory").
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// FlowBot++ digital twin and controller.
 #[derive(Debug, Parser)]
 #[command(name = "flowbot", version, about, long_about = None)]

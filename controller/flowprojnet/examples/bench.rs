@@ -24,6 +24,10 @@ use flowbot_flowprojnet::{FlowProjNetPerception, LabelledCloud};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
+/// The allocator of the `flowbot` binary, so that the figures are the binary's.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn peak_rss_mib() -> Option<f64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;

@@ -52,6 +52,7 @@ impl Columns {
     }
 
     /// `out[i] = dist2(points[start + i], c)` for `i < out.len()`, with [`dist2`]'s arithmetic.
+    #[inline(always)]
     fn dist2_into(&self, c: &[f32; 3], start: usize, out: &mut [f32]) {
         let end = start + out.len();
         let (x, y, z) = (
@@ -69,10 +70,76 @@ impl Columns {
 /// Points whose distances are computed at once by the ball query.
 const BALL_CHUNK: usize = 64;
 
+/// Lanes of [`lane_minima`].
+const LANES: usize = 8;
+
+/// `out[l]` = the smallest of `ds[l], ds[l + LANES], …` (+∞ for an empty lane; NaN is skipped).
+#[inline(always)]
+fn lane_minima(ds: &[f32]) -> [f32; LANES] {
+    let mut lanes = [f32::INFINITY; LANES];
+    let mut chunks = ds.chunks_exact(LANES);
+    for ch in &mut chunks {
+        for (m, &d) in lanes.iter_mut().zip(ch) {
+            *m = if d < *m { d } else { *m };
+        }
+    }
+    for (m, &d) in lanes.iter_mut().zip(chunks.remainder()) {
+        *m = if d < *m { d } else { *m };
+    }
+    lanes
+}
+
+/// Bit `i` set where `ds[i] ≤ bar` (at most 64 values; NaN never is), without branches so
+/// that it vectorises.
+#[inline(always)]
+fn at_most_bits(ds: &[f32], bar: f32) -> u64 {
+    ds.iter()
+        .enumerate()
+        .fold(0u64, |bits, (i, &d)| bits | (u64::from(d <= bar) << i))
+}
+
+/// The third smallest of `v` (+∞ when fewer than three are finite).
+#[inline(always)]
+fn third_smallest(v: &[f32; LANES]) -> f32 {
+    let mut s = *v;
+    s.sort_unstable_by(|a, b| a.total_cmp(b));
+    s[INTERPOLATION_NEIGHBOURS - 1]
+}
+
 /// Ball query: for every centre, the first `k` of the first `valid` `points` (in index order)
 /// within `radius_m`, padded to `k` by repeating the first one found (PointNet++ semantics). A
 /// centre with no point in the ball gets its nearest point. Returns `centres.len() · k` indices.
 pub fn ball_query(
+    points: &[[f32; 3]],
+    valid: usize,
+    centres: &[[f32; 3]],
+    radius_m: f32,
+    k: usize,
+) -> Vec<usize> {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { ball_query_avx2(points, valid, centres, radius_m, k) };
+    }
+    ball_query_portable(points, valid, centres, radius_m, k)
+}
+
+/// [`ball_query_portable`] compiled for AVX2: the same operations on wider vectors, so the
+/// same results bit for bit (no fused multiply-add: Rust does not contract `a * b + c`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn ball_query_avx2(
+    points: &[[f32; 3]],
+    valid: usize,
+    centres: &[[f32; 3]],
+    radius_m: f32,
+    k: usize,
+) -> Vec<usize> {
+    ball_query_portable(points, valid, centres, radius_m, k)
+}
+
+#[inline(always)]
+fn ball_query_portable(
     points: &[[f32; 3]],
     valid: usize,
     centres: &[[f32; 3]],
@@ -90,12 +157,13 @@ pub fn ball_query(
         'scan: while first < valid {
             let len = BALL_CHUNK.min(valid - first);
             cols.dist2_into(c, first, &mut d2[..len]);
-            for (i, &d) in d2[..len].iter().enumerate() {
-                if d <= r2 {
-                    out.push(first + i);
-                    if out.len() - start == k {
-                        break 'scan;
-                    }
+            let mut within = at_most_bits(&d2[..len], r2);
+            while within != 0 {
+                let i = within.trailing_zeros() as usize;
+                within &= within - 1;
+                out.push(first + i);
+                if out.len() - start == k {
+                    break 'scan;
                 }
             }
             first += len;
@@ -118,6 +186,23 @@ pub fn ball_query(
 /// `w_i = (1/(d_i + ε)) / Σ_j 1/(d_j + ε)`. Fewer than three sources repeat the nearest.
 /// Returns `(indices, weights)`, each `targets.len() · 3`.
 pub fn three_nn(targets: &[[f32; 3]], sources: &[[f32; 3]]) -> (Vec<usize>, Vec<f32>) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { three_nn_avx2(targets, sources) };
+    }
+    three_nn_portable(targets, sources)
+}
+
+/// [`three_nn_portable`] compiled for AVX2 (same results bit for bit, as [`ball_query_avx2`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn three_nn_avx2(targets: &[[f32; 3]], sources: &[[f32; 3]]) -> (Vec<usize>, Vec<f32>) {
+    three_nn_portable(targets, sources)
+}
+
+#[inline(always)]
+fn three_nn_portable(targets: &[[f32; 3]], sources: &[[f32; 3]]) -> (Vec<usize>, Vec<f32>) {
     const EPS_M: f32 = 1e-8;
     let cols = Columns::new(sources);
     let mut d2 = vec![0f32; sources.len()];
@@ -126,15 +211,27 @@ pub fn three_nn(targets: &[[f32; 3]], sources: &[[f32; 3]]) -> (Vec<usize>, Vec<
     for t in targets {
         cols.dist2_into(t, 0, &mut d2);
         // (squared distance, index), kept sorted ascending; ties keep the lower index.
+        // Any three sources bound the third-nearest distance from above; the lane minima below
+        // are the nearest of eight disjoint subsets, so the third smallest of them is such a
+        // bound, found in one vectorised pass. Only sources within it can be among the three
+        // nearest, and taking those in index order by the rule of a full scan (a later source
+        // replaces only a strictly farther one) gives a full scan's result bit for bit.
+        let bar = third_smallest(&lane_minima(&d2));
         let mut best = [(f32::INFINITY, 0usize); INTERPOLATION_NEIGHBOURS];
-        for (j, &d) in d2.iter().enumerate() {
-            if d < best[INTERPOLATION_NEIGHBOURS - 1].0 {
-                let mut pos = INTERPOLATION_NEIGHBOURS - 1;
-                while pos > 0 && d < best[pos - 1].0 {
-                    best[pos] = best[pos - 1];
-                    pos -= 1;
+        for (chunk, ds) in d2.chunks(LANES).enumerate() {
+            let mut within = at_most_bits(ds, bar);
+            while within != 0 {
+                let lane = within.trailing_zeros() as usize;
+                within &= within - 1;
+                let d = ds[lane];
+                if d < best[INTERPOLATION_NEIGHBOURS - 1].0 {
+                    let mut pos = INTERPOLATION_NEIGHBOURS - 1;
+                    while pos > 0 && d < best[pos - 1].0 {
+                        best[pos] = best[pos - 1];
+                        pos -= 1;
+                    }
+                    best[pos] = (d, chunk * LANES + lane);
                 }
-                best[pos] = (d, j);
             }
         }
         for i in 1..INTERPOLATION_NEIGHBOURS {

@@ -63,6 +63,7 @@ impl Dense {
 
     /// `y[rows, d_out] (+)= x[rows, d_in] W (+ b)`: with `accumulate` the product is added to
     /// `y`, otherwise `y` is overwritten. The bias is added in both cases when there is one.
+    #[inline(always)]
     fn apply(&self, x: &[f32], rows: usize, y: &mut [f32], accumulate: bool) {
         let (k, n) = (self.d_in, self.d_out);
         debug_assert!(x.len() >= rows * k && y.len() >= rows * n);
@@ -114,11 +115,13 @@ impl Dense {
     }
 }
 
+#[inline(always)]
 fn relu_in_place(v: &mut [f32]) {
     v.iter_mut().for_each(|x| *x = x.max(0.0));
 }
 
 /// `layers` with ReLU after each, from `x` (`rows · d_in`); returns the last output.
+#[inline(always)]
 fn relu_chain(layers: &[Dense], x: Vec<f32>, rows: usize, scratch: &mut Vec<f32>) -> Vec<f32> {
     let mut cur = x;
     for l in layers {
@@ -131,6 +134,7 @@ fn relu_chain(layers: &[Dense], x: Vec<f32>, rows: usize, scratch: &mut Vec<f32>
 }
 
 /// A head: ReLU between layers, none after the last.
+#[inline(always)]
 fn head_chain(layers: &[Dense], x: Vec<f32>, rows: usize) -> Vec<f32> {
     let mut cur = x;
     let last = layers.len().saturating_sub(1);
@@ -174,6 +178,7 @@ impl PlainSa {
     }
 
     /// `src [S, C]`, `group [R · k]` into S, `rel [R · k]` → `[R, C_out]` (max over each ball).
+    #[inline(always)]
     fn forward_grouped(
         &self,
         src: &[f32],
@@ -220,6 +225,7 @@ impl PlainSa {
     }
 
     /// Over all `m` rows of one cloud: `src [m, C]`, `xyz [m]` → `[C_out]`.
+    #[inline(always)]
     fn forward_all(&self, src: &[f32], xyz: &[[f32; 3]]) -> Vec<f32> {
         let m = xyz.len();
         let c0 = self.feat.d_out;
@@ -264,6 +270,7 @@ impl PlainFp {
 
     /// `coarse [S, Cc]`, `skip [R, Cs]`; `interp`: per row its 3 sources into S and their
     /// weights, or `None` when every row copies coarse row 0 (the global feature) → `[R, C_out]`.
+    #[inline(always)]
     fn forward(
         &self,
         coarse: &[f32],
@@ -359,6 +366,26 @@ impl PlainFlowProjNet {
     }
 
     fn predict_cloud(&self, c: &CloudInput) -> CloudPrediction {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { self.predict_cloud_avx2(c) };
+        }
+        self.predict_cloud_portable(c)
+    }
+
+    /// [`Self::predict_cloud_portable`] compiled for AVX2: the loops around the products (bias,
+    /// ReLU, gathers, maxima, interpolation) on wider vectors, the same operations in the same
+    /// order, so the same results bit for bit (Rust does not contract `a * b + c`; the products
+    /// choose their kernel at run time either way).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn predict_cloud_avx2(&self, c: &CloudInput) -> CloudPrediction {
+        self.predict_cloud_portable(c)
+    }
+
+    #[inline(always)]
+    fn predict_cloud_portable(&self, c: &CloudInput) -> CloudPrediction {
         let cfg = &self.cfg;
         let n = cfg.num_points;
         let (_, pts, g) = prepare(c, cfg);

@@ -190,9 +190,13 @@ fn when_a_full_cloud_is_queried_expect_the_scalar_reference_bit_for_bit() {
             "radius {r}, k {k}"
         );
     }
-    let (idx, w) = three_nn(&pts, &centres);
-    let (want_idx, want_w) = three_nn_ref(&pts, &centres);
-    assert_eq!(idx, want_idx);
     let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-    assert_eq!(bits(&w), bits(&want_w));
+    // Every centre twice (ties broken by index), and fewer sources than the vector lanes.
+    let doubled: Vec<[f32; 3]> = centres.iter().chain(&centres).copied().collect();
+    for sources in [&centres[..], &doubled[..], &centres[..5], &centres[..3]] {
+        let (idx, w) = three_nn(&pts, sources);
+        let (want_idx, want_w) = three_nn_ref(&pts, sources);
+        assert_eq!(idx, want_idx, "{} sources", sources.len());
+        assert_eq!(bits(&w), bits(&want_w), "{} sources", sources.len());
+    }
 }
