@@ -18,6 +18,8 @@ struct Sample {
     gap_rad: f64,
     /// The commanded joints [rad].
     q_rad: [f64; 7],
+    /// The commanded joint velocities [rad/s].
+    qd_rad_s: [f64; 7],
 }
 
 struct Outcome {
@@ -94,6 +96,7 @@ fn run_held(cfg: ControllerConfig, hold: impl Fn(&mut [f64; 7]), jaw_drift_m: f6
                 jaw_m: cmd.gripper_opening_m,
                 gap_rad: common::max_joint_gap(&cmd.position_rad, &state.position_rad),
                 q_rad: cmd.position_rad,
+                qd_rad_s: cmd.velocity_rad_s,
             });
         }
         if phase == Phase::Retreat && out.jaw_at_retreat_m.is_nan() {
@@ -137,16 +140,37 @@ fn when_the_task_is_done_with_unloading_expect_closed_jaws_until_the_arm_is_unlo
         "gap {} rad",
         o.release[first_open - 1].gap_rad
     );
-    // A smooth move: no tick changes the gap by more than the smoothstep's steepest slope
-    // (1.5 × the gap over 0.3 s of 1 ms ticks).
+    // A smooth move: no tick changes the gap by more than the quintic smoothstep's steepest
+    // slope (15/8 × the gap over at least 0.3 s of 1 ms ticks), and the commanded positions
+    // change as the commanded velocities say.
     let gap0 = o.release[0].gap_rad;
     let largest = o.release[..first_open]
         .windows(2)
         .map(|w| (w[1].gap_rad - w[0].gap_rad).abs())
         .fold(0.0, f64::max);
     assert!(
-        largest <= 1.5 * gap0 / 300.0 * 1.01,
+        largest <= 1.875 * gap0 / 300.0 * 1.01,
         "largest change {largest} rad a tick from a gap of {gap0} rad"
+    );
+    let mismatch = o.release[..first_open]
+        .windows(2)
+        .flat_map(|w| {
+            (0..7).map(move |i| {
+                ((w[1].q_rad[i] - w[0].q_rad[i]) / 1e-3
+                    - 0.5 * (w[1].qd_rad_s[i] + w[0].qd_rad_s[i]))
+                    .abs()
+            })
+        })
+        .fold(0.0, f64::max);
+    assert!(
+        mismatch < 1e-3,
+        "velocity {mismatch} rad/s off the positions"
+    );
+    assert!(
+        o.release[..first_open]
+            .iter()
+            .any(|s| s.qd_rad_s.iter().any(|v| v.abs() > 1e-3)),
+        "the unload commanded no velocity"
     );
     // Then they open gradually (no step larger than 0.1 mm a tick) and only 4 mm wider than
     // they held the bar.

@@ -30,6 +30,12 @@ struct Outcome {
     steps_done: usize,
     /// Largest change of the commanded joint positions from one tick to the next [rad].
     largest_command_step_rad: f64,
+    /// Held still (not along a track): the largest difference between a tick's change of the
+    /// commanded positions over the period and the mean of its two commanded velocities [rad/s].
+    held_velocity_mismatch_rad_s: f64,
+    /// Held still: the largest acceleration of the commanded positions (second differences)
+    /// as a share of the joint's acceleration limit.
+    held_acceleration_share: f64,
     /// The type each plan was made with, in order.
     kinds: Vec<Option<ArticulationType>>,
     /// Every articulation segment planned: the stalls recovered before it, whether it followed
@@ -55,6 +61,11 @@ fn run_with(cfg: ControllerConfig, block: Block, perception: &mut dyn Perception
     let mut observations_after_stall = Vec::new();
     let mut last_cmd_q: Option<[f64; 7]> = None;
     let mut largest_command_step_rad: f64 = 0.0;
+    let acceleration_limit = common::sawyer().limits.acceleration_rad_s2;
+    // The last two commands and whether they were made held still.
+    let mut held_history: Vec<([f64; 7], [f64; 7], bool)> = Vec::new();
+    let mut held_velocity_mismatch_rad_s: f64 = 0.0;
+    let mut held_acceleration_share: f64 = 0.0;
     let mut status = TickStatus::Running;
     let mut segments = Vec::new();
     for _ in 0..300_000 {
@@ -66,6 +77,27 @@ fn run_with(cfg: ControllerConfig, block: Block, perception: &mut dyn Perception
             }
         }
         last_cmd_q = Some(cmd.position_rad);
+        let held = !matches!(phase, Phase::Approach | Phase::Articulate | Phase::Retreat);
+        held_history.push((cmd.position_rad, cmd.velocity_rad_s, held));
+        if held_history.len() > 3 {
+            held_history.remove(0);
+        }
+        const DT_S: f64 = 1e-3;
+        if let [.., (q0, v0, h0), (q1, v1, true)] = held_history[..]
+            && h0
+        {
+            for i in 0..7 {
+                let mismatch = ((q1[i] - q0[i]) / DT_S - 0.5 * (v0[i] + v1[i])).abs();
+                held_velocity_mismatch_rad_s = held_velocity_mismatch_rad_s.max(mismatch);
+            }
+        }
+        if let [(qa, _, true), (qb, _, true), (qc, _, true)] = held_history[..] {
+            for i in 0..7 {
+                let a = (qc[i] - 2.0 * qb[i] + qa[i]) / (DT_S * DT_S);
+                held_acceleration_share =
+                    held_acceleration_share.max(a.abs() / acceleration_limit[i]);
+            }
+        }
         match status {
             TickStatus::Fault(_) | TickStatus::Done => break,
             TickStatus::NeedsService => {
@@ -127,6 +159,8 @@ fn run_with(cfg: ControllerConfig, block: Block, perception: &mut dyn Perception
         observations_after_stall,
         steps_done: ctrl.steps_done(),
         largest_command_step_rad,
+        held_velocity_mismatch_rad_s,
+        held_acceleration_share,
         kinds: ctrl.replans.iter().map(|r| r.kind).collect(),
         segments,
     }
@@ -427,6 +461,23 @@ fn when_a_prismatic_pull_works_expect_its_type_kept_whatever_later_views_show() 
     );
 }
 
+/// The held reference's moves (the yield after a stall, the unload) are moves with their
+/// velocity commanded: the commanded positions change as the commanded velocities say, within
+/// half the acceleration limits (validation checks the commanded velocities' acceleration and
+/// jerk, so they must be the move's).
+fn assert_held_moves_smooth(o: &Outcome) {
+    assert!(
+        o.held_velocity_mismatch_rad_s < 1e-3,
+        "held command moved {} rad/s apart from its commanded velocity",
+        o.held_velocity_mismatch_rad_s
+    );
+    assert!(
+        o.held_acceleration_share <= 0.5 + 1e-3,
+        "held command accelerated at {} of the limit",
+        o.held_acceleration_share
+    );
+}
+
 #[test]
 fn when_the_part_holds_the_arm_up_once_expect_a_stop_a_new_observation_and_the_task_finished() {
     let o = run(ControllerConfig::default(), Block::UntilRecovered(1));
@@ -458,6 +509,7 @@ fn when_the_part_holds_the_arm_up_once_expect_a_stop_a_new_observation_and_the_t
         o.largest_command_step_rad
     );
     assert!(o.steps_done > 7, "{} steps", o.steps_done);
+    assert_held_moves_smooth(&o);
 }
 
 #[test]
@@ -473,6 +525,14 @@ fn when_the_part_stays_blocked_expect_no_progress_after_the_last_recovery() {
         Block::Forever,
     );
     assert_no_progress_after(&o, 2);
+    // The arm stays where the part holds it, so each yield moves the reference all the way
+    // back onto it.
+    assert!(
+        o.held_acceleration_share > 0.1,
+        "the reference hardly moved while held ({} of the acceleration limit)",
+        o.held_acceleration_share
+    );
+    assert_held_moves_smooth(&o);
     // Each recovery observed again and planned a new segment.
     let replans = o.phases.iter().filter(|p| **p == Phase::Replan).count();
     assert!(replans >= 3, "phases {:?}", o.phases);

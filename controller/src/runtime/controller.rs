@@ -28,6 +28,7 @@ use crate::robot::RobotDescription;
 use crate::runtime::config::{ControllerConfig, MAX_REGRASPS, Policy};
 use crate::runtime::history::{CycleRecord, History};
 use crate::runtime::reflex::Reflex;
+use crate::runtime::rest_move::RestMove;
 use crate::runtime::validation::CommandValidator;
 
 /// Lifecycle of the controller (ros2_control style).
@@ -202,6 +203,8 @@ pub struct Controller {
     yield_since_s: Option<f64>,
     /// Largest gap between the yielding reference and the measured joints [rad].
     yield_gap_rad: f64,
+    /// The yield's move of the held reference in progress, onto the measured joints.
+    yield_move: Option<RestMove<DOF>>,
     /// Stalls recovered so far.
     stall_recoveries_done: usize,
     /// This regrasp's observation was already retaken from the activation configuration.
@@ -252,7 +255,7 @@ enum ReleaseStage {
     Open,
     /// Jaws closed, the held reference moving onto the measured arm: from the reference joints,
     /// to the measured (limit-clamped) joints, over a duration [s]; none before the first tick.
-    Unload(Option<([f64; DOF], [f64; DOF], f64)>),
+    Unload(Option<RestMove<DOF>>),
     /// The jaw command opening along its ramp to a little wider than the held opening.
     Ramp,
 }
@@ -267,8 +270,13 @@ const STOP_TIME_S: f64 = 0.8;
 const MAX_STOP_TIME_S: f64 = 3.0;
 /// Least share of a joint's acceleration and jerk limits left to a smooth stop's own terms.
 const MIN_STOP_MARGIN: f64 = 0.05;
-/// Time constant of the held reference yielding to the measured pose after a stall [s].
-const YIELD_TIME_CONSTANT_S: f64 = 0.1;
+/// Share of each joint's velocity, acceleration and jerk limits a move of the held reference
+/// may use (the yield after a stall, the unload before the final release; [`RestMove`]).
+const HELD_MOVE_LIMIT_SHARE: f64 = 0.5;
+/// Shortest move of the yielding reference onto the measured joints [s].
+const YIELD_MIN_MOVE_S: f64 = 0.1;
+/// Joint gap below which the yielding reference starts no further move [rad].
+const YIELD_MIN_GAP_RAD: f64 = 1e-6;
 /// Longest wait for the yielding reference to settle before the next observation is taken [s].
 const YIELD_SETTLE_MAX_S: f64 = 1.0;
 /// Steps along the flow in a row that each move the gripper less than a quarter of the way
@@ -361,6 +369,7 @@ impl Controller {
             yielding: false,
             yield_since_s: None,
             yield_gap_rad: 0.0,
+            yield_move: None,
             stall_recoveries_done: 0,
             viewed_from_home: false,
             grasp_view_estimate: None,
@@ -431,6 +440,7 @@ impl Controller {
         self.rate = 1.0;
         self.stop_t0 = None;
         self.yielding = false;
+        self.yield_move = None;
     }
 
     /// Reference at the fractional track position `c`: (q, qd scaled by the playback rate, pose).
@@ -645,6 +655,10 @@ impl Controller {
         if !self.yielding {
             return false;
         }
+        if self.yield_move.is_some() {
+            // A move of the reference always ends at rest before anything new starts.
+            return true;
+        }
         match self.yield_since_s {
             None => true,
             Some(t0) => {
@@ -655,30 +669,55 @@ impl Controller {
         }
     }
 
-    /// One tick of the held reference yielding to the measured arm: the reference joints follow
-    /// the measured ones with a first-order lag of time constant [`YIELD_TIME_CONSTANT_S`], each
-    /// joint's step bounded by half its velocity limit so the commanded position stays
-    /// continuous and each joint kept within its position limits, and the reference pose is
-    /// theirs. Allocation-free.
-    fn yield_reference(&mut self, state: &JointState<DOF>) {
-        if self.yield_since_s.is_none() {
-            self.yield_since_s = Some(state.time_s);
+    /// One tick of the held reference yielding to the measured arm. The reference moves onto
+    /// the measured joints (each kept within its position limits) in rest-to-rest moves
+    /// ([`RestMove`], within [`HELD_MOVE_LIMIT_SHARE`] of the velocity, acceleration and jerk
+    /// limits, at least [`YIELD_MIN_MOVE_S`] each), their velocity commanded. Each move aims at
+    /// the joints measured when it starts; while the reference has not settled ([`Self::settling`])
+    /// and `may_start`, a further move follows the last. The reference pose is the reference
+    /// joints'. Allocation-free.
+    fn yield_reference(&mut self, state: &JointState<DOF>, may_start: bool) {
+        let now = state.time_s;
+        let t0 = *self.yield_since_s.get_or_insert(now);
+        if let Some(m) = self.yield_move {
+            let (q, qd) = m.sample(now);
+            self.ref_q = q;
+            self.ref_qd = qd;
+            if m.finished(now) {
+                self.yield_move = None;
+                self.ref_qd = [0.0; DOF];
+            }
         }
-        let dt = 1.0 / self.cfg.rate_hz; // [s]
-        let a = (dt / YIELD_TIME_CONSTANT_S).min(1.0);
         let lim = &self.robot.limits;
-        let mut gap_rad: f64 = 0.0;
-        for i in 0..DOF {
-            let max_step_rad = 0.5 * lim.velocity_rad_s[i] * dt;
-            let step = a * (state.position_rad[i] - self.ref_q[i]);
-            // A joint pushed past its limit (the plant's limits are soft) is followed only up to
-            // the limit: the command stays within what validation accepts.
-            self.ref_q[i] = (self.ref_q[i] + step.clamp(-max_step_rad, max_step_rad))
-                .clamp(lim.position_min_rad[i], lim.position_max_rad[i]);
-            gap_rad = gap_rad.max((state.position_rad[i] - self.ref_q[i]).abs());
-        }
+        // A joint pushed past its limit (the plant's limits are soft) is followed only up to the
+        // limit: the command stays within what validation accepts.
+        let measured: [f64; DOF] = std::array::from_fn(|i| {
+            state.position_rad[i].clamp(lim.position_min_rad[i], lim.position_max_rad[i])
+        });
+        let gap_rad = (0..DOF)
+            .map(|i| (state.position_rad[i] - self.ref_q[i]).abs())
+            .fold(0.0, f64::max);
+        let move_gap_rad = (0..DOF)
+            .map(|i| (measured[i] - self.ref_q[i]).abs())
+            .fold(0.0, f64::max);
         self.yield_gap_rad = gap_rad;
-        self.ref_qd = [0.0; DOF];
+        let unsettled = self.last_tracking_error_m > 0.25 * self.cfg.no_progress_error_m
+            || gap_rad > YIELD_SETTLED_RAD;
+        if may_start
+            && self.yield_move.is_none()
+            && now - t0 < YIELD_SETTLE_MAX_S
+            && unsettled
+            && move_gap_rad > YIELD_MIN_GAP_RAD
+        {
+            self.yield_move = Some(RestMove::new(
+                self.ref_q,
+                measured,
+                now,
+                lim,
+                HELD_MOVE_LIMIT_SHARE,
+                YIELD_MIN_MOVE_S,
+            ));
+        }
         // The reference pose stays the one of the reference joints: a track planned from here
         // starts where the command is.
         if let Ok(pose) = self.robot.chain.forward(&self.ref_q) {
@@ -852,38 +891,37 @@ impl Controller {
                 }
             }
             Phase::Release => {
-                if let ReleaseStage::Unload(move_q) = &mut self.release_stage {
-                    // The reference moves smoothly from where it was to the arm's joints as
-                    // measured at the first tick of the release (a fixed goal: chasing the
-                    // measured arm would let it drift), then the jaws begin to open.
-                    // A joint pushed past its limit (the plant's limits are soft) is followed
-                    // only up to the limit.
+                if self.yield_move.is_some() {
+                    // A yield's move of the reference still under way ends first (at rest); the
+                    // unload starts from where it ends.
+                } else if let ReleaseStage::Unload(unload) = &mut self.release_stage {
+                    // The reference moves from where it was to the arm's joints as measured at
+                    // the first tick of the unload (a fixed goal: chasing the measured arm would
+                    // let it drift) in a rest-to-rest move of at least `UNLOAD_TIME_S`, its
+                    // velocity commanded; then the jaws begin to open. A joint pushed past its
+                    // limit (the plant's limits are soft) is followed only up to the limit.
                     let (lim, ref_q) = (&self.robot.limits, self.ref_q);
-                    let (from, to, duration_s) = *move_q.get_or_insert_with(|| {
+                    let m = *unload.get_or_insert_with(|| {
                         let measured: [f64; DOF] = std::array::from_fn(|i| {
                             state.position_rad[i]
                                 .clamp(lim.position_min_rad[i], lim.position_max_rad[i])
                         });
-                        // At least `UNLOAD_TIME_S`, and long enough that no joint moves faster
-                        // than half its velocity limit (the smoothstep's steepest slope is 1.5
-                        // times the mean).
-                        let duration_s = (0..DOF)
-                            .map(|i| {
-                                1.5 * (measured[i] - ref_q[i]).abs() / (0.5 * lim.velocity_rad_s[i])
-                            })
-                            .fold(UNLOAD_TIME_S, f64::max);
-                        (ref_q, measured, duration_s)
+                        RestMove::new(
+                            ref_q,
+                            measured,
+                            now,
+                            lim,
+                            HELD_MOVE_LIMIT_SHARE,
+                            UNLOAD_TIME_S,
+                        )
                     });
-                    let u = ((now - self.phase_start_s) / duration_s).clamp(0.0, 1.0);
-                    let s = u * u * (3.0 - 2.0 * u);
-                    for i in 0..DOF {
-                        self.ref_q[i] = from[i] + (to[i] - from[i]) * s;
-                    }
-                    self.ref_qd = [0.0; DOF];
+                    let (q, qd) = m.sample(now);
+                    self.ref_q = q;
+                    self.ref_qd = qd;
                     if let Ok(pose) = self.robot.chain.forward(&self.ref_q) {
                         self.ref_pose = pose;
                     }
-                    if u >= 1.0 {
+                    if m.finished(now) {
                         self.release_stage = ReleaseStage::Ramp;
                         self.phase_start_s = now;
                     }
@@ -910,7 +948,8 @@ impl Controller {
                 Phase::Approach | Phase::Articulate | Phase::Retreat | Phase::Done | Phase::Fault
             )
         {
-            self.yield_reference(state);
+            // In the release only a move under way ends: the unload takes the reference on.
+            self.yield_reference(state, self.phase != Phase::Release);
         }
         if self.release_requested && self.phase == Phase::Observe && self.regrasp_pending {
             // The part reached the goal while the grasp was being recovered: nothing left to do.
@@ -960,10 +999,16 @@ impl Controller {
             status = TickStatus::Done;
         }
         // Command.
-        let ref_qd = if matches!(
-            self.phase,
-            Phase::Approach | Phase::Articulate | Phase::Retreat
-        ) {
+        // Along a track, and in a move of the held reference (the yield, the unload), the
+        // reference's velocity; held still, zero.
+        let held_move = self.yield_move.is_some()
+            || (self.phase == Phase::Release
+                && matches!(self.release_stage, ReleaseStage::Unload(Some(_))));
+        let ref_qd = if held_move
+            || matches!(
+                self.phase,
+                Phase::Approach | Phase::Articulate | Phase::Retreat
+            ) {
             self.ref_qd
         } else {
             [0.0; DOF]

@@ -5,6 +5,7 @@ pub mod config;
 pub mod controller;
 pub mod history;
 pub mod reflex;
+pub mod rest_move;
 pub mod validation;
 
 pub use config::{ControllerConfig, ImpedanceConfig, Policy};
@@ -13,4 +14,5 @@ pub use controller::{
 };
 pub use history::{CycleRecord, History};
 pub use reflex::Reflex;
+pub use rest_move::RestMove;
 pub use validation::CommandValidator;
