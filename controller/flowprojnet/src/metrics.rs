@@ -31,6 +31,11 @@ pub struct SampleMetrics {
     /// The estimate's inlier fraction: the share of the part's points whose own axis agrees
     /// with the aggregate (NaN when inference failed).
     pub inlier_fraction: f64,
+    /// Mean length of the predicted projection over the part's points, as a share of the part's
+    /// RMS radius about its centroid: about 1 for a part that turns about an axis at its edge
+    /// (the projection reaches across the part), 0 for a sliding one, whose projection label
+    /// is zero (NaN with fewer than two part points).
+    pub projection_ratio: f64,
     /// True type is revolute.
     pub revolute: bool,
 }
@@ -93,6 +98,28 @@ pub fn sample_metrics(
     let kind = check_type(&points, &flow, &mask, classified, inference);
     let rotational_fraction =
         fit_flow_twist(&points, &flow, &mask).map_or(f64::NAN, |t| t.rotational_fraction);
+    let projection_ratio = {
+        let part: Vec<usize> = (0..points.len()).filter(|&i| mask[i]).collect();
+        let n = part.len() as f64;
+        let mut centroid = [0.0; 3];
+        for &i in &part {
+            for k in 0..3 {
+                centroid[k] += points[i][k] / n;
+            }
+        }
+        let rms_radius_m = (part
+            .iter()
+            .map(|&i| dot(&sub(&points[i], &centroid), &sub(&points[i], &centroid)))
+            .sum::<f64>()
+            / n)
+            .sqrt();
+        let mean_projection_m = part.iter().map(|&i| norm(&proj[i])).sum::<f64>() / n;
+        if part.len() >= 2 && rms_radius_m > 1e-9 {
+            mean_projection_m / rms_radius_m
+        } else {
+            f64::NAN
+        }
+    };
     let axis_true = to64(&truth.axis);
     let axis_true_n = norm(&axis_true).max(1e-12);
     let mut inlier_fraction = f64::NAN;
@@ -136,6 +163,7 @@ pub fn sample_metrics(
         type_correct: (kind == ArticulationType::Prismatic) != revolute,
         rotational_fraction,
         inlier_fraction,
+        projection_ratio,
         revolute,
     }
 }

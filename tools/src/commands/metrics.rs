@@ -59,7 +59,8 @@ pub struct MetricsCmd {
     view_rolls_deg: Vec<f32>,
     /// Also write one CSV row per sample: category, instance, true type, flow and projection
     /// errors, axis and origin errors, classifier and checked type correct, rotational share,
-    /// the estimate's inlier fraction and the joint's opening.
+    /// the estimate's inlier fraction, the joint's opening, and the predicted projection's mean
+    /// length over the part's RMS radius.
     #[arg(long, value_name = "FILE")]
     samples_csv: Option<PathBuf>,
     /// Only the clouds whose target joint is opened by at most this fraction of its range (0
@@ -248,11 +249,11 @@ fn write_samples_csv(
 ) -> Result<()> {
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x:.5}"));
     let mut text = String::from(
-        "category,instance,revolute,flow_cosine,flow_rmse,projection_error_m,axis_error_deg,origin_error_m,class_correct,type_correct,rotational_fraction,inlier_fraction,joint_fraction\n",
+        "category,instance,revolute,flow_cosine,flow_rmse,projection_error_m,axis_error_deg,origin_error_m,class_correct,type_correct,rotational_fraction,inlier_fraction,joint_fraction,projection_ratio\n",
     );
     for ((m, &inst), fraction) in samples.iter().zip(instances).zip(joint_fractions) {
         text.push_str(&format!(
-            "{},{},{},{:.5},{:.5},{:.5},{},{},{},{},{:.5},{:.4},{:.4}\n",
+            "{},{},{},{:.5},{:.5},{:.5},{},{},{},{},{:.5},{:.4},{:.4},{:.4}\n",
             data::category(index, inst),
             index
                 .instances
@@ -269,6 +270,7 @@ fn write_samples_csv(
             m.rotational_fraction,
             m.inlier_fraction,
             fraction,
+            m.projection_ratio,
         ));
     }
     std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
