@@ -253,8 +253,8 @@ pub struct Controller {
 enum ReleaseStage {
     /// The jaws are commanded open (or about to be: no unloading).
     Open,
-    /// Jaws closed, the held reference moving onto the measured arm: from the reference joints,
-    /// to the measured (limit-clamped) joints, over a duration [s]; none before the first tick.
+    /// Jaws closed, the held reference moving onto the measured arm: the rest-to-rest move from
+    /// the reference joints to the measured (limit-clamped) joints; none before its first tick.
     Unload(Option<RestMove<DOF>>),
     /// The jaw command opening along its ramp to a little wider than the held opening.
     Ramp,
