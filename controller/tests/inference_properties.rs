@@ -3,8 +3,8 @@
 //! Cases per property: `FLOWBOT_PROPERTY_CASES` (default 10,000; set 1000000 for the long run).
 
 use flowbot_controller::articulation::{
-    Aggregation, ArticulationType, InferenceConfig, InferenceError, InferenceMode, check_type,
-    infer,
+    Aggregation, ArticulationEstimate, ArticulationType, InferenceConfig, InferenceError,
+    InferenceMode, check_type, infer,
 };
 use flowbot_controller::planning::{prismatic_trajectory, revolute_trajectory, rodrigues};
 use nalgebra::{Rotation3, Vector3};
@@ -28,6 +28,23 @@ struct Part {
     mask: Vec<bool>,
     axis: Vector3<f64>,
     origin: Vector3<f64>,
+}
+
+/// The revolute estimate of `part` with the default settings but `aggregation`.
+fn infer_revolute_with(part: &Part, aggregation: Aggregation) -> ArticulationEstimate {
+    let cfg = InferenceConfig {
+        aggregation,
+        ..Default::default()
+    };
+    infer(
+        &part.points,
+        &part.flow,
+        &part.proj,
+        &part.mask,
+        ArticulationType::Revolute,
+        &cfg,
+    )
+    .unwrap()
 }
 
 /// A door-like part: points on a panel that contains the axis, labels from eq. 1 and 3.
@@ -286,19 +303,7 @@ fn when_a_quarter_of_the_mask_is_wrong_part_points_expect_robust_aggregation_to_
             part.proj[i] = [r.x, r.y, r.z];
         }
         let run = |aggregation| {
-            let cfg = InferenceConfig {
-                aggregation,
-                ..Default::default()
-            };
-            let e = infer(
-                &part.points,
-                &part.flow,
-                &part.proj,
-                &part.mask,
-                ArticulationType::Revolute,
-                &cfg,
-            )
-            .unwrap();
+            let e = infer_revolute_with(&part, aggregation);
             (e.axis.angle(&part.axis), e.inlier_fraction)
         };
         let (m, _) = run(Aggregation::Mean);
@@ -329,19 +334,7 @@ fn when_projection_errors_grow_with_the_radius_expect_inverse_radius_weights_to_
             part.proj[i] = [noisy.x, noisy.y, noisy.z];
         }
         let run = |aggregation| {
-            let cfg = InferenceConfig {
-                aggregation,
-                ..Default::default()
-            };
-            let e = infer(
-                &part.points,
-                &part.flow,
-                &part.proj,
-                &part.mask,
-                ArticulationType::Revolute,
-                &cfg,
-            )
-            .unwrap();
+            let e = infer_revolute_with(&part, aggregation);
             line_distance(&e.origin, &part.origin, &part.axis)
         };
         err_mean += run(Aggregation::Mean);
