@@ -320,6 +320,14 @@ pub enum BenchmarkError {
         /// Last valid index.
         last: usize,
     },
+    /// A placement value outside its domain ([`Placement::validate`]).
+    #[error("benchmark instance '{id}': {error}")]
+    Placement {
+        /// The id given.
+        id: String,
+        /// Which value and why.
+        error: crate::model::PoseError,
+    },
 }
 
 /// Seed of instance `index` of `category` (FNV-1a of the category name, mixed with the index).
@@ -487,16 +495,41 @@ pub fn instance(id: &str) -> Result<Instance, BenchmarkError> {
 /// Where to put an instance instead of its category's [`placement`]: the world point for the
 /// target handle at the start [m] and the object's yaw [rad] (the seeded jitter still applies).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Placement {
-    /// Handle position at the start [m].
+    /// Handle position at the start [m]: x and y within ±4 m of the robot's base, z within
+    /// 0 … 3 m (on or above the floor); see [`crate::model::check_placement`].
     pub handle_m: [f64; 3],
-    /// Yaw of the object [rad].
+    /// Yaw of the object [rad], within ±2π.
     pub yaw_rad: f64,
+}
+
+impl Placement {
+    /// Check the bounds documented on the fields; errors name `placement.handle_m[i]` or
+    /// `placement.yaw_rad`.
+    pub fn validate(&self) -> Result<(), crate::model::PoseError> {
+        crate::model::check_placement(
+            self.handle_m,
+            self.yaw_rad,
+            [
+                "placement.handle_m[0]",
+                "placement.handle_m[1]",
+                "placement.handle_m[2]",
+                "placement.yaw_rad",
+            ],
+        )
+    }
 }
 
 /// Generate instance `id`, placed at `placement` when given.
 pub fn instance_placed(id: &str, placement: Option<Placement>) -> Result<Instance, BenchmarkError> {
     let (category, variant, index) = parse_any_id(id)?;
+    if let Some(p) = &placement {
+        p.validate().map_err(|error| BenchmarkError::Placement {
+            id: id.into(),
+            error,
+        })?;
+    }
     Ok(match variant {
         None => generate(category, index, placement),
         Some(v) => generate_variant(v, index, placement),

@@ -14,41 +14,46 @@ use crate::model::{JointType, ObjectModel, PartSpec, Pose};
 pub struct CabinetParams {
     /// Instance name (prefix of every MJCF name).
     pub name: String,
-    /// Carcass width along local y.
+    /// Carcass width along local y [m], within 0.01 … 5 m.
     pub width_m: f64,
-    /// Carcass depth along local x.
+    /// Carcass depth along local x [m], within 0.01 … 5 m.
     pub depth_m: f64,
-    /// Carcass height.
+    /// Carcass height [m], within 0.01 … 5 m (and tall enough for the drawer and a 0.15 m door
+    /// compartment).
     pub height_m: f64,
-    /// Panel thickness (carcass, door, drawer).
+    /// Panel thickness (carcass, door, drawer) [m], within 0.001 … 0.2 m.
     pub panel_m: f64,
-    /// Height of the drawer front.
+    /// Height of the drawer front [m], within 0.01 … 5 m.
     pub drawer_height_m: f64,
-    /// Drawer travel (prismatic range upper value).
+    /// Drawer travel (prismatic range upper value) [m], within 0.01 … 5 m and at most the drawer
+    /// box's depth.
     pub drawer_travel_m: f64,
-    /// Door opening range upper value.
+    /// Door opening range upper value [rad], within 0.01 … 2 rad.
     pub door_range_rad: f64,
-    /// Handle bar radius (must fit the gripper's 41.7 mm stroke).
+    /// Handle bar radius [m], within 0.002 … 0.0207 m (the bar must fit the gripper's 41.7 mm
+    /// stroke).
     pub handle_radius_m: f64,
-    /// Handle stand-off from the front panel (bar axis to panel surface).
+    /// Handle stand-off from the front panel (bar axis to panel surface) [m], within 0.005 … 0.3 m.
     pub handle_standoff_m: f64,
-    /// Height of the plinth the carcass stands on [m] (brings the handles to the arm's height).
+    /// Height of the plinth the carcass stands on [m], within 0 … 1 m (brings the handles to the
+    /// arm's height).
     pub plinth_m: f64,
-    /// Density of the panels.
+    /// Density of the panels [kg/m³], within 10 … 20000 kg/m³.
     pub density_kg_m3: f64,
-    /// Door hinge damping [N·m·s/rad].
+    /// Door hinge damping [N·m·s/rad], within 0 … 1000.
     pub door_damping: f64,
-    /// Door hinge friction loss [N·m].
+    /// Door hinge friction loss [N·m], within 0 … 1000.
     pub door_frictionloss: f64,
-    /// Drawer slide damping [N·s/m].
+    /// Drawer slide damping [N·s/m], within 0 … 1000.
     pub drawer_damping: f64,
-    /// Drawer slide friction loss [N].
+    /// Drawer slide friction loss [N], within 0 … 1000.
     pub drawer_frictionloss: f64,
     /// Hinge the door on the +y edge (opening about −z) instead of the −y edge.
     pub door_hinge_positive_y: bool,
     /// Free-standing base (a free joint) instead of fixed to the world.
     pub free_base: bool,
-    /// Base placement in the world.
+    /// Base placement in the world: x and y within ±4 m, z within 0 … 3 m, yaw within ±2π rad
+    /// ([`Pose`]).
     pub pose: Pose,
 }
 
@@ -98,65 +103,132 @@ fn fmt3(v: [f64; 3]) -> String {
 }
 
 impl CabinetParams {
-    /// Check every field's domain.
+    /// Check every field's domain: the bounds in the fields' documentation, then that the parts
+    /// fit the carcass.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let positive = [
-            ("width_m", self.width_m),
-            ("depth_m", self.depth_m),
-            ("height_m", self.height_m),
-            ("panel_m", self.panel_m),
-            ("drawer_height_m", self.drawer_height_m),
-            ("drawer_travel_m", self.drawer_travel_m),
-            ("door_range_rad", self.door_range_rad),
-            ("handle_radius_m", self.handle_radius_m),
-            ("handle_standoff_m", self.handle_standoff_m),
-            ("density_kg_m3", self.density_kg_m3),
+        // (field, value, lower, upper, message): value must be finite and within [lower, upper].
+        let bounded: [(&'static str, f64, f64, f64, &'static str); 15] = [
+            (
+                "width_m",
+                self.width_m,
+                0.01,
+                5.0,
+                "must be within [0.01, 5] m",
+            ),
+            (
+                "depth_m",
+                self.depth_m,
+                0.01,
+                5.0,
+                "must be within [0.01, 5] m",
+            ),
+            (
+                "height_m",
+                self.height_m,
+                0.01,
+                5.0,
+                "must be within [0.01, 5] m",
+            ),
+            (
+                "panel_m",
+                self.panel_m,
+                0.001,
+                0.2,
+                "must be within [0.001, 0.2] m",
+            ),
+            (
+                "drawer_height_m",
+                self.drawer_height_m,
+                0.01,
+                5.0,
+                "must be within [0.01, 5] m",
+            ),
+            (
+                "drawer_travel_m",
+                self.drawer_travel_m,
+                0.01,
+                5.0,
+                "must be within [0.01, 5] m",
+            ),
+            (
+                "door_range_rad",
+                self.door_range_rad,
+                0.01,
+                2.0,
+                "must be within [0.01, 2] rad (beyond 2 rad the door would hit the carcass side)",
+            ),
+            (
+                "handle_radius_m",
+                self.handle_radius_m,
+                0.002,
+                0.0207,
+                "must be within [0.002, 0.0207] m (the bar must fit the gripper's 41.7 mm stroke)",
+            ),
+            (
+                "handle_standoff_m",
+                self.handle_standoff_m,
+                0.005,
+                0.3,
+                "must be within [0.005, 0.3] m",
+            ),
+            (
+                "plinth_m",
+                self.plinth_m,
+                0.0,
+                1.0,
+                "must be within [0, 1] m",
+            ),
+            (
+                "density_kg_m3",
+                self.density_kg_m3,
+                10.0,
+                20000.0,
+                "must be within [10, 20000] kg/m³",
+            ),
+            (
+                "door_damping",
+                self.door_damping,
+                0.0,
+                1000.0,
+                "must be within [0, 1000] N·m·s/rad",
+            ),
+            (
+                "door_frictionloss",
+                self.door_frictionloss,
+                0.0,
+                1000.0,
+                "must be within [0, 1000] N·m",
+            ),
+            (
+                "drawer_damping",
+                self.drawer_damping,
+                0.0,
+                1000.0,
+                "must be within [0, 1000] N·s/m",
+            ),
+            (
+                "drawer_frictionloss",
+                self.drawer_frictionloss,
+                0.0,
+                1000.0,
+                "must be within [0, 1000] N",
+            ),
         ];
-        for (field, value) in positive {
-            if !value.is_finite() || value <= 0.0 {
+        for (field, value, lo, hi, reason) in bounded {
+            // NaN fails `contains`.
+            if !(lo..=hi).contains(&value) {
                 return Err(ParamError {
                     field,
                     value,
-                    reason: "must be a positive finite number",
+                    reason,
                 });
             }
         }
-        if !self.plinth_m.is_finite() || self.plinth_m < 0.0 || self.plinth_m > 1.0 {
-            return Err(ParamError {
-                field: "plinth_m",
-                value: self.plinth_m,
-                reason: "must be within 0 … 1 m",
-            });
-        }
-        for (field, value) in [
-            ("door_damping", self.door_damping),
-            ("door_frictionloss", self.door_frictionloss),
-            ("drawer_damping", self.drawer_damping),
-            ("drawer_frictionloss", self.drawer_frictionloss),
-            ("pose.yaw_rad", self.pose.yaw_rad),
-        ] {
-            if !value.is_finite() || (field != "pose.yaw_rad" && value < 0.0) {
-                return Err(ParamError {
-                    field,
-                    value,
-                    reason: "must be finite and not negative",
-                });
-            }
-        }
-        if let Some(v) = self.pose.position_m.iter().find(|v| !v.is_finite()) {
-            return Err(ParamError {
-                field: "pose.position_m",
-                value: *v,
-                reason: "must be finite",
-            });
-        }
-        if 2.0 * self.handle_radius_m >= 0.0416 {
-            return Err(ParamError {
-                field: "handle_radius_m",
-                value: self.handle_radius_m,
-                reason: "handle is wider than the gripper's 41.7 mm stroke",
-            });
-        }
+        self.pose.validate().map_err(|e| ParamError {
+            field: e.field,
+            value: e.value,
+            reason: e.reason,
+        })?;
         if self.drawer_height_m + 4.0 * self.panel_m + 0.15 > self.height_m {
             return Err(ParamError {
                 field: "drawer_height_m",
@@ -169,13 +241,6 @@ impl CabinetParams {
                 field: "drawer_travel_m",
                 value: self.drawer_travel_m,
                 reason: "longer than the drawer box",
-            });
-        }
-        if self.door_range_rad > 2.0 {
-            return Err(ParamError {
-                field: "door_range_rad",
-                value: self.door_range_rad,
-                reason: "the door would hit the carcass side (max 2 rad)",
             });
         }
         Ok(())

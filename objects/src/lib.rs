@@ -11,6 +11,7 @@ pub mod families;
 pub mod model;
 pub mod partnet_fixture;
 pub mod urdf;
+pub mod xml_depth;
 
 pub use cabinet::CabinetParams;
-pub use model::{JointType, ObjectModel, PartSpec, Pose};
+pub use model::{JointType, ObjectModel, PartSpec, Pose, PoseError};

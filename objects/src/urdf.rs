@@ -21,8 +21,9 @@
 //!   collision geoms: primitives with a volume density, meshes as shells with a surface density
 //!   (robust for PartNet's open, non-watertight meshes). A link with neither gets a tiny inertial
 //!   ([`FALLBACK_MASS_KG`]) so MuJoCo accepts it as a moving body;
-//! * contacts between the object's own bodies are excluded (parts resting on the base do not
-//!   jitter); the object collides with the robot and the floor;
+//! * contacts between the object's own bodies are excluded by the geoms' bit masks (contype 0,
+//!   conaffinity 3: parts resting on the base do not jitter); the object collides with the robot
+//!   (contype 2) and the floor (contype 1);
 //! * every MJCF name is prefixed with `{name}/`: link `L` → body `{name}/L`, joint `J` → joint
 //!   `{name}/J`; the object's root body `{name}` carries the base pose.
 //!
@@ -51,6 +52,22 @@ pub const DEFAULT_SLIDE_DAMPING: f64 = 2.0;
 pub const DEFAULT_SLIDE_FRICTIONLOSS: f64 = 1.0;
 /// Mass given to a link with neither `<inertial>` nor collision geometry [kg].
 pub const FALLBACK_MASS_KG: f64 = 1e-3;
+/// Most `<link>` elements a URDF file may hold (PartNet-Mobility objects have at most a few dozen);
+/// a larger file is refused before its links are read.
+pub const MAX_LINKS: usize = 1000;
+/// Most `<joint>` elements a URDF file may hold (a tree of [`MAX_LINKS`] links has one fewer).
+pub const MAX_JOINTS: usize = 1000;
+/// Most links on one path from the root link (the depth of the body tree): MuJoCo's XML reader
+/// nests at most 500 elements, and the scene puts the object's root three levels deep (a chain of
+/// 495 links compiles, one of 497 does not).
+pub const MAX_DEPTH: usize = 490;
+/// Most levels of nested XML elements in a URDF file (`<robot>`, `<link>`, `<visual>`,
+/// `<geometry>`, `<mesh>` is 5).
+pub const MAX_NESTING: usize = 64;
+/// Smallest and largest uniform scale of the conversion ([`UrdfOptions::scale`]): below 0.05 the
+/// inertias of PartNet's shell meshes underflow MuJoCo's minimum, above 20 an object is tens of
+/// metres large.
+pub const SCALE_RANGE: (f64, f64) = (0.05, 20.0);
 
 /// What can go wrong reading or converting a URDF. Every variant names the file and, where it
 /// applies, the line, the link or joint, and the attribute.
@@ -237,6 +254,32 @@ pub enum UrdfError {
         /// Upper limit.
         upper: f64,
     },
+    /// The file holds more links or joints than the converter accepts, or its tree is too deep.
+    #[error("URDF {}: {count} {what}; at most {max} are supported", .path.display())]
+    TooLarge {
+        /// URDF file.
+        path: PathBuf,
+        /// What was counted: `<link> elements`, `<joint> elements`, or `links on one path from the root`.
+        what: &'static str,
+        /// How many the file holds.
+        count: usize,
+        /// The limit ([`MAX_LINKS`], [`MAX_JOINTS`], [`MAX_DEPTH`]).
+        max: usize,
+    },
+    /// The joint to actuate has a range no articulated object has ([`crate::model::implausible_range`]).
+    #[error("URDF {}: joint '{name}' has the range [{lower}, {upper}] (after scaling): {reason}", .path.display())]
+    ImplausibleRange {
+        /// URDF file.
+        path: PathBuf,
+        /// Joint name.
+        name: String,
+        /// Lower limit, scaled [rad] or [m].
+        lower: f64,
+        /// Upper limit, scaled [rad] or [m].
+        upper: f64,
+        /// The allowed range.
+        reason: &'static str,
+    },
     /// A conversion option is outside its domain.
     #[error("URDF options: '{field}' = {value}: {reason}")]
     InvalidOption {
@@ -322,8 +365,9 @@ pub struct UrdfPart {
 pub struct UrdfOptions {
     /// Instance name: every MJCF name is prefixed with `{name}/`; the root body is `{name}`.
     pub name: String,
-    /// Uniform scale of the geometry: positions, primitive sizes, mesh scales and prismatic ranges.
-    /// Masses of given `<inertial>`s scale with scale³, their inertia with scale⁵.
+    /// Uniform scale of the geometry: positions, primitive sizes, mesh scales and prismatic ranges,
+    /// within [`SCALE_RANGE`] (0.05 … 20, no unit). Masses of given `<inertial>`s scale with
+    /// scale³, their inertia with scale⁵.
     pub scale: f64,
     /// Placement of the URDF's root link in the world.
     pub pose: Pose,
@@ -433,6 +477,16 @@ pub fn load_urdf(path: &Path) -> Result<Urdf, UrdfError> {
 
 /// Parse URDF text; `path` names the file in errors and its folder resolves mesh file names.
 pub fn parse_urdf(text: &str, path: &Path) -> Result<Urdf, UrdfError> {
+    // The XML parser recurses per nested element: measure first (a URDF nests about 5 deep).
+    let nesting = crate::xml_depth::nesting_bound(text);
+    if nesting > MAX_NESTING {
+        return Err(UrdfError::TooLarge {
+            path: path.to_path_buf(),
+            what: "levels of nested XML elements",
+            count: nesting,
+            max: MAX_NESTING,
+        });
+    }
     let doc = Document::parse(text).map_err(|e| {
         let p = e.pos();
         UrdfError::Xml {
@@ -442,7 +496,20 @@ pub fn parse_urdf(text: &str, path: &Path) -> Result<Urdf, UrdfError> {
             message: e.to_string(),
         }
     })?;
-    Parser { path, doc: &doc }.robot()
+    // Line numbers for errors and shapes come from one index of the line breaks: roxmltree's
+    // `text_pos_at` scans the text from its start, which made reading a file quadratic.
+    let newlines = text
+        .bytes()
+        .enumerate()
+        .filter(|(_, b)| *b == b'\n')
+        .map(|(i, _)| i)
+        .collect();
+    Parser {
+        path,
+        doc: &doc,
+        newlines,
+    }
+    .robot()
 }
 
 /// Read a URDF file and convert it: [`load_urdf`] then [`Urdf::to_object`].
@@ -458,11 +525,16 @@ pub fn list_movable_joints(path: &Path) -> Result<Vec<MovableJoint>, UrdfError> 
 struct Parser<'a, 'i> {
     path: &'a Path,
     doc: &'a Document<'i>,
+    /// Byte offsets of the text's line breaks, ascending.
+    newlines: Vec<usize>,
 }
 
 impl<'a, 'i> Parser<'a, 'i> {
+    /// Line (1-based) of a node's start: one binary search in the line-break index.
     fn line(&self, n: Node<'_, '_>) -> u32 {
-        self.doc.text_pos_at(n.range().start).row
+        let start = n.range().start;
+        let row = self.newlines.partition_point(|&p| p < start) + 1;
+        u32::try_from(row).unwrap_or(u32::MAX)
     }
 
     fn missing(&self, n: Node<'_, '_>, attribute: &str, context: &str) -> UrdfError {
@@ -582,6 +654,22 @@ impl<'a, 'i> Parser<'a, 'i> {
                 && let Some(rgba) = self.rgba(c, &format!("material '{n}'"))?
             {
                 materials.insert(n.to_string(), rgba);
+            }
+        }
+        // Bounded before anything is read: the conversion and MuJoCo's compile grow with the
+        // number of bodies, and a deep chain nests as deep in the MJCF.
+        for (tag, what, max) in [
+            ("link", "<link> elements", MAX_LINKS),
+            ("joint", "<joint> elements", MAX_JOINTS),
+        ] {
+            let count = root.children().filter(|c| c.has_tag_name(tag)).count();
+            if count > max {
+                return Err(UrdfError::TooLarge {
+                    path: self.path.to_path_buf(),
+                    what,
+                    count,
+                    max,
+                });
             }
         }
         let mut links = Vec::new();
@@ -760,6 +848,15 @@ impl<'a, 'i> Parser<'a, 'i> {
                     stray.join(", "),
                     urdf.links[urdf.root].name
                 ),
+            });
+        }
+        let depth = urdf.depth();
+        if depth > MAX_DEPTH {
+            return Err(UrdfError::TooLarge {
+                path: self.path.to_path_buf(),
+                what: "links on one path from the root link",
+                count: depth,
+                max: MAX_DEPTH,
             });
         }
         Ok(urdf)
@@ -1044,7 +1141,6 @@ struct Emitter<'a> {
     /// (absolute file, scale bits) → mesh asset name.
     meshes: HashMap<(PathBuf, [u64; 3]), String>,
     mesh_names: HashSet<String>,
-    bodies: Vec<String>,
     children: Vec<Vec<usize>>,
 }
 
@@ -1164,11 +1260,39 @@ impl Emitter<'_> {
         Ok(())
     }
 
+    /// The link tree as nested bodies, depth first, with an explicit stack (a deep chain does not
+    /// grow the call stack).
+    fn tree(&mut self) -> Result<(), UrdfError> {
+        enum Step {
+            Open(usize, Option<usize>, usize),
+            Close(usize),
+        }
+        let urdf = self.urdf;
+        let mut stack = vec![Step::Open(urdf.root, None, 1)];
+        while let Some(step) = stack.pop() {
+            match step {
+                Step::Open(li, joint, depth) => {
+                    self.link(li, joint.map(|ji| &urdf.joints[ji]), depth)?;
+                    stack.push(Step::Close(depth));
+                    for &ji in self.children[li].iter().rev() {
+                        stack.push(Step::Open(urdf.joints[ji].child, Some(ji), depth + 1));
+                    }
+                }
+                Step::Close(depth) => {
+                    let _ = writeln!(self.body, "{}</body>", indent(depth));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One link's `<body>` start tag, joint, inertial and geoms (its children and end tag are
+    /// written by [`Emitter::tree`]).
     fn link(&mut self, li: usize, joint: Option<&Joint>, depth: usize) -> Result<(), UrdfError> {
         let urdf = self.urdf;
         let link = &urdf.links[li];
         let s = self.opts.scale;
-        let pad = "  ".repeat(depth);
+        let pad = indent(depth);
         let body_name = format!("{}/{}", self.n(), link.name);
         let frame = joint.map(|j| frame_attrs(&j.origin, s)).unwrap_or_default();
         let _ = writeln!(
@@ -1176,7 +1300,6 @@ impl Emitter<'_> {
             "{pad}<body name=\"{}\"{frame}>",
             escape(&body_name)
         );
-        self.bodies.push(body_name);
         let inner = format!("{pad}  ");
         if let Some(j) = joint {
             let (kind, hinge) = match j.kind {
@@ -1253,13 +1376,14 @@ impl Emitter<'_> {
                 self.geom(link, v, Role::Visual, k, &inner)?;
             }
         }
-        for &ji in &self.children[li].clone() {
-            let j = &urdf.joints[ji];
-            self.link(j.child, Some(j), depth + 1)?;
-        }
-        let _ = writeln!(self.body, "{pad}</body>");
         Ok(())
     }
+}
+
+/// Indentation of a body at `depth`, capped at 16 levels so that a deep chain's text stays
+/// linear in its length.
+fn indent(depth: usize) -> String {
+    "  ".repeat(depth.min(16))
 }
 
 impl Urdf {
@@ -1281,6 +1405,25 @@ impl Urdf {
     /// Names of the links, in file order.
     pub fn link_names(&self) -> Vec<&str> {
         self.links.iter().map(|l| l.name.as_str()).collect()
+    }
+
+    /// Most links on one path from the root link (the root alone: 1).
+    fn depth(&self) -> usize {
+        let mut children = vec![Vec::new(); self.links.len()];
+        for j in &self.joints {
+            children[j.parent].push(j.child);
+        }
+        let mut deepest = 0;
+        let mut stack = vec![(self.root, 1)];
+        let mut seen = vec![false; self.links.len()];
+        while let Some((l, d)) = stack.pop() {
+            if std::mem::replace(&mut seen[l], true) {
+                continue;
+            }
+            deepest = deepest.max(d);
+            stack.extend(children[l].iter().map(|&c| (c, d + 1)));
+        }
+        deepest
     }
 
     /// Links in depth-first order from the root.
@@ -1311,8 +1454,15 @@ impl Urdf {
         if o.name.is_empty() {
             return Err(bad("name", "\"\"".into(), "must not be empty"));
         }
+        let (lo, hi) = SCALE_RANGE;
+        if !(lo..=hi).contains(&o.scale) {
+            return Err(bad(
+                "scale",
+                o.scale.to_string(),
+                &format!("must be within [{lo}, {hi}] (a uniform factor, no unit)"),
+            ));
+        }
         for (field, v) in [
-            ("scale", o.scale),
             ("density_kg_m3", o.density_kg_m3),
             ("mesh_surface_density_kg_m2", o.mesh_surface_density_kg_m2),
         ] {
@@ -1324,22 +1474,9 @@ impl Urdf {
                 ));
             }
         }
-        for (i, v) in o.pose.position_m.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(bad(
-                    &format!("pose.position_m[{i}]"),
-                    v.to_string(),
-                    "must be finite",
-                ));
-            }
-        }
-        if !o.pose.yaw_rad.is_finite() {
-            return Err(bad(
-                "pose.yaw_rad",
-                o.pose.yaw_rad.to_string(),
-                "must be finite",
-            ));
-        }
+        o.pose
+            .validate()
+            .map_err(|e| bad(e.field, e.value.to_string(), e.reason))?;
         let mut names = HashSet::new();
         for p in &o.parts {
             if p.name.is_empty() {
@@ -1406,6 +1543,15 @@ impl Urdf {
         } else {
             1.0
         };
+        if let Some(reason) = crate::model::implausible_range(joint_type, lo * k, hi * k) {
+            return Err(UrdfError::ImplausibleRange {
+                path: self.path.clone(),
+                name: j.name.clone(),
+                lower: lo * k,
+                upper: hi * k,
+                reason,
+            });
+        }
         Ok(PartSpec {
             name: part.name.clone(),
             body: format!("{}/{}", o.name, self.links[j.child].name),
@@ -1417,8 +1563,8 @@ impl Urdf {
     }
 
     /// Convert to an [`ObjectModel`]: the root body `{name}` at the base pose holding the link
-    /// tree, mesh assets, default classes `{name}/obj`, `{name}/visual`, `{name}/collision`,
-    /// contact exclusions between all of the object's bodies, and one part per
+    /// tree, mesh assets, default classes `{name}/obj` (geoms that collide with the robot and the
+    /// floor, not with each other), `{name}/visual`, `{name}/collision`, and one part per
     /// [`UrdfOptions::parts`] entry.
     pub fn to_object(&self, options: &UrdfOptions) -> Result<ObjectModel, UrdfError> {
         self.check_options(options)?;
@@ -1439,7 +1585,6 @@ impl Urdf {
             assets: String::new(),
             meshes: HashMap::new(),
             mesh_names: HashSet::new(),
-            bodies: Vec::new(),
             children,
         };
         e.body = format!(
@@ -1449,21 +1594,15 @@ impl Urdf {
             options.pose.quat_attr(),
             escape(&format!("{n}/obj"))
         );
-        e.link(self.root, None, 1)?;
+        e.tree()?;
         e.body += "</body>\n";
-        let mut contact_xml = String::new();
-        for (a, b1) in e.bodies.iter().enumerate() {
-            for b2 in &e.bodies[a + 1..] {
-                let _ = writeln!(
-                    contact_xml,
-                    "<exclude body1=\"{}\" body2=\"{}\"/>",
-                    escape(b1),
-                    escape(b2)
-                );
-            }
-        }
+        // The object's geoms do not collide with each other by their bit masks (contype 0,
+        // conaffinity 3: they meet the robot's contype 2 and the floor's contype 1, and nothing
+        // of the object has a contype they accept) instead of an <exclude> per pair of bodies,
+        // whose number grows with the square of the links.
+        let contact_xml = String::new();
         let default_xml = format!(
-            "<default class=\"{c}/obj\">\n  <geom contype=\"1\" conaffinity=\"3\" density=\"{}\" rgba=\"0.78 0.66 0.5 1\" friction=\"0.8 0.005 0.0001\"/>\n  <default class=\"{c}/visual\"><geom contype=\"0\" conaffinity=\"0\" group=\"2\" density=\"0\"/></default>\n  <default class=\"{c}/collision\"><geom group=\"3\"/></default>\n</default>\n",
+            "<default class=\"{c}/obj\">\n  <geom contype=\"0\" conaffinity=\"3\" density=\"{}\" rgba=\"0.78 0.66 0.5 1\" friction=\"0.8 0.005 0.0001\"/>\n  <default class=\"{c}/visual\"><geom contype=\"0\" conaffinity=\"0\" group=\"2\" density=\"0\"/></default>\n  <default class=\"{c}/collision\"><geom group=\"3\"/></default>\n</default>\n",
             options.density_kg_m3,
             c = escape(n)
         );
@@ -1591,7 +1730,8 @@ mod tests {
         assert!(m.worldbody_xml.contains("axis=\"0 0 1\""));
         assert!(m.worldbody_xml.contains("size=\"0.2 0.2 0.2\""));
         assert!(m.worldbody_xml.contains("mass=\"16\""));
-        assert!(m.contact_xml.contains("body1=\"o/a\" body2=\"o/b\""));
+        assert!(m.contact_xml.is_empty(), "{}", m.contact_xml);
+        assert!(m.default_xml.contains("contype=\"0\" conaffinity=\"3\""));
     }
 
     #[test]

@@ -35,17 +35,17 @@ pub struct SceneConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PhysicsConfig {
-    /// Physics timestep [s].
+    /// Physics timestep [s], within 1e-5 … 0.01 s.
     pub timestep_s: f64,
     /// MuJoCo integrator: "implicitfast", "implicit", "euler" or "rk4".
     pub integrator: String,
-    /// Maximum constraint-solver iterations per step.
+    /// Maximum constraint-solver iterations per step, within 1 … 1000.
     pub solver_iterations: u32,
-    /// Solver tolerance.
+    /// Solver tolerance, within (0, 0.01].
     pub solver_tolerance: f64,
     /// Friction cone: "elliptic" or "pyramidal".
     pub cone: String,
-    /// Ratio of frictional to normal constraint impedance.
+    /// Ratio of frictional to normal constraint impedance, within 1 … 1000.
     pub impratio: f64,
 }
 
@@ -70,25 +70,26 @@ impl Default for PhysicsConfig {
 pub struct CameraConfig {
     /// MJCF camera name.
     pub name: String,
-    /// Image width [px].
+    /// Image width [px], within 1 … 4096.
     pub width_px: u32,
-    /// Image height [px].
+    /// Image height [px], within 1 … 4096.
     pub height_px: u32,
-    /// Focal length x [px].
+    /// Focal length x [px], within 1 … 100000 px.
     pub fx_px: f64,
-    /// Focal length y [px].
+    /// Focal length y [px], within 1 … 100000 px.
     pub fy_px: f64,
-    /// Principal point x [px].
+    /// Principal point x [px], within 0 … width_px.
     pub cx_px: f64,
-    /// Principal point y [px].
+    /// Principal point y [px], within 0 … height_px.
     pub cy_px: f64,
-    /// Camera position in the world [m].
+    /// Camera position in the world [m], each component within ±10 m.
     pub position_m: [f64; 3],
-    /// Point the optical axis passes through [m].
+    /// Point the optical axis passes through [m], each component within ±10 m.
     pub look_at_m: [f64; 3],
-    /// Nearest valid depth [m] (closer returns are dropped, as on the sensor).
+    /// Nearest valid depth [m] (closer returns are dropped, as on the sensor), within
+    /// 0.001 … 20 m and below `max_depth_m`.
     pub min_depth_m: f64,
-    /// Farthest valid depth [m].
+    /// Farthest valid depth [m], within 0.001 … 20 m.
     pub max_depth_m: f64,
 }
 
@@ -133,7 +134,9 @@ pub enum ObjectConfig {
 pub struct BenchmarkObjectConfig {
     /// Instance id, e.g. `microwave-0007`.
     pub id: String,
-    /// Place it elsewhere than its category's default (handle position and yaw).
+    /// Place it elsewhere than its category's default (handle position and yaw): handle x and y
+    /// within ±4 m, z within 0 … 3 m, yaw within ±2π rad
+    /// ([`flowbot_objects::benchmark::Placement`]).
     #[serde(default)]
     pub placement: Option<flowbot_objects::benchmark::Placement>,
 }
@@ -167,11 +170,16 @@ impl Default for ObjectConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MjcfObjectConfig {
-    /// Path of the MJCF file.
+    /// Path of the MJCF file. Relative paths are resolved against the scene TOML's folder when
+    /// the scene is read with [`SceneConfig::from_toml_file`], else against the working
+    /// directory. Top-level and nested `<include file=…>` elements are inlined (their paths
+    /// relative to the including file).
     pub path: PathBuf,
-    /// Name of the object's root body.
+    /// Name of the object's root body (not `world`); every part's body and joint must lie in its
+    /// subtree.
     pub root_body: String,
-    /// Movable parts: (part name, body, joint). Joint type and range come from the compiled model.
+    /// Movable parts: (part name, body, joint), 1 … 64 of them ([`MAX_MJCF_PARTS`]), with unique
+    /// names and joints. Joint type and range come from the compiled model.
     pub parts: Vec<MjcfPart>,
 }
 
@@ -181,7 +189,7 @@ pub struct MjcfObjectConfig {
 pub struct MjcfPart {
     /// Short name.
     pub name: String,
-    /// Body whose subtree is the part.
+    /// Body whose subtree is the part: the body `joint` moves.
     pub body: String,
     /// Joint that moves it; closed = lower range end, open = upper.
     pub joint: String,
@@ -206,7 +214,8 @@ pub struct MjcfPart {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct UrdfObjectConfig {
-    /// Path of the URDF file.
+    /// Path of the URDF file (resolved like [`MjcfObjectConfig::path`]); at most
+    /// [`flowbot_objects::urdf::MAX_LINKS`] links.
     pub path: PathBuf,
     /// URDF joint that moves the part: closed = its lower limit, open = its upper limit.
     pub joint: String,
@@ -216,10 +225,12 @@ pub struct UrdfObjectConfig {
     /// Instance name; prefixes every MJCF name (`{name}/link`, `{name}/joint`).
     #[serde(default = "default_urdf_name")]
     pub name: String,
-    /// Uniform scale of the geometry (and of prismatic ranges).
+    /// Uniform scale of the geometry (and of prismatic ranges), within 0.05 … 20 (no unit;
+    /// [`flowbot_objects::urdf::SCALE_RANGE`]).
     #[serde(default = "default_urdf_scale")]
     pub scale: f64,
-    /// Placement of the URDF's root link in the world.
+    /// Placement of the URDF's root link in the world: x and y within ±4 m, z within 0 … 3 m,
+    /// yaw within ±2π rad ([`flowbot_objects::Pose`]).
     #[serde(default = "default_urdf_pose")]
     pub pose: flowbot_objects::Pose,
 }
@@ -246,7 +257,8 @@ fn default_urdf_pose() -> flowbot_objects::Pose {
 pub struct TaskConfig {
     /// Part to move (its short name, e.g. "door" or "drawer").
     pub part: String,
-    /// Joint value of every part at the start, as a fraction of its range (0 = closed, 1 = open).
+    /// Joint value of every part at the start, as a fraction of its range (0 = closed, 1 = open),
+    /// within 0 … 1.
     pub initial_opening: f64,
 }
 
@@ -263,7 +275,8 @@ impl Default for TaskConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ObservationConfig {
-    /// Number of points after farthest point sampling (fewer if fewer are visible).
+    /// Number of points after farthest point sampling (fewer if fewer are visible), within
+    /// 1 … 4096² ([`MAX_POINTS`]).
     pub num_points: usize,
     /// Keep points on the robot.
     pub include_robot: bool,
@@ -303,11 +316,11 @@ impl Default for ObservationConfig {
 pub struct DepthNoiseConfig {
     /// Apply the model.
     pub enabled: bool,
-    /// Range-independent part of σ [m].
+    /// Range-independent part of σ [m], within 0 … 0.1 m.
     pub sigma_base_m: f64,
-    /// Coefficient of z² in σ [1/m].
+    /// Coefficient of z² in σ [1/m], within 0 … 0.1 1/m.
     pub sigma_quadratic_per_m: f64,
-    /// Probability that a pixel returns no depth.
+    /// Probability that a pixel returns no depth, within [0, 1).
     pub dropout_probability: f64,
 }
 
@@ -329,7 +342,7 @@ impl Default for DepthNoiseConfig {
 pub struct RobotConfig {
     /// Named pose from the robot description.
     pub initial_pose: String,
-    /// Initial gripper opening per finger [m].
+    /// Initial gripper opening per finger [m], within 0 … 0.020833 m.
     pub initial_gripper_opening_m: f64,
 }
 
@@ -343,47 +356,102 @@ impl Default for RobotConfig {
     }
 }
 
-fn positive(field: &str, v: f64) -> Result<()> {
-    if v.is_finite() && v > 0.0 {
+/// A number for a message: scientific notation when very large or very small (`1e300`, not 301
+/// digits).
+fn num(v: f64) -> String {
+    if v.is_finite() && v != 0.0 && (v.abs() >= 1e6 || v.abs() < 1e-4) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}
+
+/// `v` finite and within [lo, hi]; the message gives the range and its unit.
+fn within(field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<()> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
         Ok(())
     } else {
         Err(TwinError::config(
             field,
-            v,
-            "must be a positive finite number",
+            num(v),
+            format!(
+                "must be finite and within [{lo}, {hi}]{}{unit}",
+                if unit.is_empty() { "" } else { " " }
+            ),
         ))
     }
 }
 
-fn finite3(field: &str, v: [f64; 3]) -> Result<()> {
-    match v.iter().position(|x| !x.is_finite()) {
-        None => Ok(()),
-        Some(i) => Err(TwinError::config(
-            format!("{field}[{i}]"),
-            v[i],
-            "must be finite",
-        )),
+/// Each component of `v` finite and within ±`max` (a position [m]).
+fn within3(field: &str, v: [f64; 3], max: f64) -> Result<()> {
+    for (i, x) in v.iter().enumerate() {
+        within(&format!("{field}[{i}]"), *x, -max, max, "m")?;
+    }
+    Ok(())
+}
+
+fn not_empty(field: &str, v: &str) -> Result<()> {
+    if v.is_empty() {
+        Err(TwinError::config(field, "\"\"", "must not be empty"))
+    } else {
+        Ok(())
     }
 }
 
-impl SceneConfig {
-    /// Read a TOML file; unknown keys and bad values are errors naming the field.
-    pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| TwinError::ConfigFile {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
-        Self::from_toml_str(&text, &path.display().to_string())
-    }
+/// Most movable parts of a user's MJCF object.
+pub const MAX_MJCF_PARTS: usize = 64;
+/// Most points an observation keeps: the pixels of the largest image (4096 × 4096).
+pub const MAX_POINTS: usize = 4096 * 4096;
+/// Largest |component| of the camera's position and look-at point [m].
+pub const MAX_CAMERA_DISTANCE_M: f64 = 10.0;
 
-    /// Parse TOML text (`source` names it in errors) and validate.
-    pub fn from_toml_str(text: &str, source: &str) -> Result<Self> {
-        let cfg: SceneConfig = toml::from_str(text).map_err(|e| TwinError::ConfigFile {
-            path: source.to_string(),
+impl SceneConfig {
+    /// Read a TOML file; unknown keys and bad values are errors naming the field. A relative
+    /// `object.path` (MJCF and URDF objects) is resolved against the folder of the TOML file, so a
+    /// scene file and its object can move together; absolute paths are kept. Errors name the
+    /// file by its absolute path.
+    pub fn from_toml_file(path: &Path) -> Result<Self> {
+        let abs = std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf());
+        let text = std::fs::read_to_string(&abs).map_err(|e| TwinError::ConfigFile {
+            path: abs.display().to_string(),
             message: e.to_string(),
         })?;
+        let mut cfg = Self::parse(&text, &abs.display().to_string())?;
+        if let Some(dir) = abs.parent() {
+            cfg.resolve_paths_against(dir);
+        }
         cfg.validate()?;
         Ok(cfg)
+    }
+
+    /// Parse TOML text (`source` names it in errors) and validate. A relative `object.path`
+    /// stays as written (resolved against the working directory when the object is loaded); see
+    /// [`SceneConfig::from_toml_file`] and [`SceneConfig::resolve_paths_against`].
+    pub fn from_toml_str(text: &str, source: &str) -> Result<Self> {
+        let cfg = Self::parse(text, source)?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    fn parse(text: &str, source: &str) -> Result<Self> {
+        toml::from_str(text).map_err(|e| TwinError::ConfigFile {
+            path: source.to_string(),
+            message: e.to_string(),
+        })
+    }
+
+    /// Make a relative `object.path` (MJCF and URDF objects) relative to `dir` instead of the
+    /// working directory, as an absolute path when `dir` is one. Absolute and empty paths are
+    /// kept.
+    pub fn resolve_paths_against(&mut self, dir: &Path) {
+        let path = match &mut self.object {
+            ObjectConfig::Mjcf(m) => &mut m.path,
+            ObjectConfig::Urdf(u) => &mut u.path,
+            ObjectConfig::Cabinet(_) | ObjectConfig::Benchmark(_) => return,
+        };
+        if !path.as_os_str().is_empty() && path.is_relative() {
+            *path = dir.join(&*path);
+        }
     }
 
     /// The configuration as TOML text.
@@ -391,10 +459,17 @@ impl SceneConfig {
         toml::to_string_pretty(self).expect("SceneConfig always serialises")
     }
 
-    /// Check every field's domain.
+    /// Check every field's domain; each bound is documented on its field (with its unit), and
+    /// every error names the field.
     pub fn validate(&self) -> Result<()> {
         let p = &self.physics;
-        positive("physics.timestep_s", p.timestep_s)?;
+        if !(p.timestep_s.is_finite() && p.timestep_s > 0.0) {
+            return Err(TwinError::config(
+                "physics.timestep_s",
+                p.timestep_s,
+                "must be a positive finite number",
+            ));
+        }
         if p.timestep_s > 0.01 {
             return Err(TwinError::config(
                 "physics.timestep_s",
@@ -402,6 +477,7 @@ impl SceneConfig {
                 "above 0.01 s the gripper contacts are not resolved",
             ));
         }
+        within("physics.timestep_s", p.timestep_s, 1e-5, 0.01, "s")?;
         if !["implicitfast", "implicit", "euler", "rk4"].contains(&p.integrator.as_str()) {
             return Err(TwinError::config(
                 "physics.integrator",
@@ -416,14 +492,27 @@ impl SceneConfig {
                 "expected elliptic or pyramidal",
             ));
         }
-        if p.solver_iterations == 0 {
+        if !(1..=1000).contains(&p.solver_iterations) {
             return Err(TwinError::config(
                 "physics.solver_iterations",
-                0,
-                "must be at least 1",
+                p.solver_iterations,
+                "must be within [1, 1000]",
             ));
         }
-        positive("physics.solver_tolerance", p.solver_tolerance)?;
+        if !(p.solver_tolerance.is_finite() && p.solver_tolerance > 0.0) {
+            return Err(TwinError::config(
+                "physics.solver_tolerance",
+                p.solver_tolerance,
+                "must be a positive finite number",
+            ));
+        }
+        within(
+            "physics.solver_tolerance",
+            p.solver_tolerance,
+            0.0,
+            0.01,
+            "",
+        )?;
         if !(p.impratio.is_finite() && p.impratio >= 1.0) {
             return Err(TwinError::config(
                 "physics.impratio",
@@ -431,14 +520,9 @@ impl SceneConfig {
                 "must be finite and at least 1",
             ));
         }
+        within("physics.impratio", p.impratio, 1.0, 1000.0, "")?;
         let c = &self.camera;
-        if c.name.is_empty() {
-            return Err(TwinError::config(
-                "camera.name",
-                "\"\"",
-                "must not be empty",
-            ));
-        }
+        not_empty("camera.name", &c.name)?;
         for (f, v) in [
             ("camera.width_px", c.width_px),
             ("camera.height_px", c.height_px),
@@ -447,8 +531,8 @@ impl SceneConfig {
                 return Err(TwinError::config(f, v, "must be between 1 and 4096"));
             }
         }
-        positive("camera.fx_px", c.fx_px)?;
-        positive("camera.fy_px", c.fy_px)?;
+        within("camera.fx_px", c.fx_px, 1.0, 100_000.0, "px")?;
+        within("camera.fy_px", c.fy_px, 1.0, 100_000.0, "px")?;
         for (f, v, lim) in [
             ("camera.cx_px", c.cx_px, c.width_px),
             ("camera.cy_px", c.cy_px, c.height_px),
@@ -461,8 +545,8 @@ impl SceneConfig {
                 ));
             }
         }
-        finite3("camera.position_m", c.position_m)?;
-        finite3("camera.look_at_m", c.look_at_m)?;
+        within3("camera.position_m", c.position_m, MAX_CAMERA_DISTANCE_M)?;
+        within3("camera.look_at_m", c.look_at_m, MAX_CAMERA_DISTANCE_M)?;
         let d: f64 = (0..3)
             .map(|i| (c.look_at_m[i] - c.position_m[i]).powi(2))
             .sum::<f64>()
@@ -484,8 +568,8 @@ impl SceneConfig {
                 "optical axis is vertical; the camera's up direction is undefined",
             ));
         }
-        positive("camera.min_depth_m", c.min_depth_m)?;
-        positive("camera.max_depth_m", c.max_depth_m)?;
+        within("camera.min_depth_m", c.min_depth_m, 1e-3, 20.0, "m")?;
+        within("camera.max_depth_m", c.max_depth_m, 1e-3, 20.0, "m")?;
         if c.min_depth_m >= c.max_depth_m {
             return Err(TwinError::config(
                 "camera.min_depth_m",
@@ -493,45 +577,15 @@ impl SceneConfig {
                 "must be below camera.max_depth_m",
             ));
         }
-        if let ObjectConfig::Cabinet(params) = &self.object {
-            params
-                .validate()
-                .map_err(|e| TwinError::config(format!("object.{}", e.field), e.value, e.reason))?;
-        }
-        if let ObjectConfig::Urdf(u) = &self.object {
-            for (field, v) in [
-                ("object.joint", &u.joint),
-                ("object.part", &u.part),
-                ("object.name", &u.name),
-            ] {
-                if v.is_empty() {
-                    return Err(TwinError::config(field, "\"\"", "must not be empty"));
-                }
-            }
-            if u.path.as_os_str().is_empty() {
-                return Err(TwinError::config(
-                    "object.path",
-                    "\"\"",
-                    "must not be empty",
-                ));
-            }
-            positive("object.scale", u.scale)?;
-            finite3("object.pose.position_m", u.pose.position_m)?;
-            if !u.pose.yaw_rad.is_finite() {
-                return Err(TwinError::config(
-                    "object.pose.yaw_rad",
-                    u.pose.yaw_rad,
-                    "must be finite",
-                ));
-            }
-        }
+        self.validate_object()?;
         if !(0.0..=1.0).contains(&self.task.initial_opening) {
             return Err(TwinError::config(
                 "task.initial_opening",
                 self.task.initial_opening,
-                "must be within 0 … 1",
+                "must be finite and within [0, 1] (a fraction of the part's range)",
             ));
         }
+        not_empty("task.part", &self.task.part)?;
         let o = &self.observation;
         if o.raycast_threads > 256 {
             return Err(TwinError::config(
@@ -540,25 +594,28 @@ impl SceneConfig {
                 "must be at most 256 (0 means one per core)",
             ));
         }
-        if o.num_points == 0 {
+        if o.num_points == 0 || o.num_points > MAX_POINTS {
             return Err(TwinError::config(
                 "observation.num_points",
-                0,
-                "must be at least 1",
+                o.num_points,
+                format!("must be within [1, {MAX_POINTS}] (the pixels of a 4096 × 4096 image)"),
             ));
         }
         let n = &o.noise;
-        for (f, v) in [
-            ("observation.noise.sigma_base_m", n.sigma_base_m),
-            (
-                "observation.noise.sigma_quadratic_per_m",
-                n.sigma_quadratic_per_m,
-            ),
-        ] {
-            if !v.is_finite() || v < 0.0 {
-                return Err(TwinError::config(f, v, "must be finite and not negative"));
-            }
-        }
+        within(
+            "observation.noise.sigma_base_m",
+            n.sigma_base_m,
+            0.0,
+            0.1,
+            "m",
+        )?;
+        within(
+            "observation.noise.sigma_quadratic_per_m",
+            n.sigma_quadratic_per_m,
+            0.0,
+            0.1,
+            "1/m",
+        )?;
         if !(0.0..1.0).contains(&n.dropout_probability) {
             return Err(TwinError::config(
                 "observation.noise.dropout_probability",
@@ -566,6 +623,7 @@ impl SceneConfig {
                 "must be within [0, 1)",
             ));
         }
+        not_empty("robot.initial_pose", &self.robot.initial_pose)?;
         if !(0.0..=0.020833).contains(&self.robot.initial_gripper_opening_m) {
             return Err(TwinError::config(
                 "robot.initial_gripper_opening_m",
@@ -574,5 +632,100 @@ impl SceneConfig {
             ));
         }
         Ok(())
+    }
+
+    /// The `[object]` table's checks (see [`SceneConfig::validate`]).
+    fn validate_object(&self) -> Result<()> {
+        let pose_err = |e: flowbot_objects::PoseError| {
+            TwinError::config(format!("object.{}", e.field), num(e.value), e.reason)
+        };
+        match &self.object {
+            ObjectConfig::Cabinet(params) => params.validate().map_err(|e| {
+                TwinError::config(format!("object.{}", e.field), num(e.value), e.reason)
+            }),
+            ObjectConfig::Mjcf(m) => {
+                if m.path.as_os_str().is_empty() {
+                    return Err(TwinError::config(
+                        "object.path",
+                        "\"\"",
+                        "must not be empty",
+                    ));
+                }
+                not_empty("object.root_body", &m.root_body)?;
+                if m.root_body == "world" {
+                    return Err(TwinError::config(
+                        "object.root_body",
+                        "world",
+                        "is the world body, which holds the floor and the robot; name the object's own top body",
+                    ));
+                }
+                if m.parts.is_empty() || m.parts.len() > MAX_MJCF_PARTS {
+                    return Err(TwinError::config(
+                        "object.parts",
+                        format!("{} parts", m.parts.len()),
+                        format!("must list between 1 and {MAX_MJCF_PARTS} parts"),
+                    ));
+                }
+                for (k, part) in m.parts.iter().enumerate() {
+                    not_empty(&format!("object.parts[{k}].name"), &part.name)?;
+                    not_empty(&format!("object.parts[{k}].body"), &part.body)?;
+                    not_empty(&format!("object.parts[{k}].joint"), &part.joint)?;
+                    if let Some(first) = m.parts[..k].iter().position(|q| q.name == part.name) {
+                        return Err(TwinError::config(
+                            format!("object.parts[{k}].name"),
+                            &part.name,
+                            format!(
+                                "is also the name of object.parts[{first}]; part names must be unique"
+                            ),
+                        ));
+                    }
+                    if let Some(first) = m.parts[..k].iter().position(|q| q.joint == part.joint) {
+                        return Err(TwinError::config(
+                            format!("object.parts[{k}].joint"),
+                            &part.joint,
+                            format!(
+                                "also moves object.parts[{first}] ('{}'); each part needs its own joint",
+                                m.parts[first].name
+                            ),
+                        ));
+                    }
+                }
+                Ok(())
+            }
+            ObjectConfig::Urdf(u) => {
+                for (field, v) in [
+                    ("object.joint", &u.joint),
+                    ("object.part", &u.part),
+                    ("object.name", &u.name),
+                ] {
+                    not_empty(field, v)?;
+                }
+                if u.path.as_os_str().is_empty() {
+                    return Err(TwinError::config(
+                        "object.path",
+                        "\"\"",
+                        "must not be empty",
+                    ));
+                }
+                let (lo, hi) = flowbot_objects::urdf::SCALE_RANGE;
+                if !(lo..=hi).contains(&u.scale) {
+                    return Err(TwinError::config(
+                        "object.scale",
+                        num(u.scale),
+                        format!(
+                            "must be within [{lo}, {hi}] (a uniform factor, no unit; 1 keeps the file's metres)"
+                        ),
+                    ));
+                }
+                u.pose.validate().map_err(pose_err)
+            }
+            ObjectConfig::Benchmark(b) => {
+                not_empty("object.id", &b.id)?;
+                match &b.placement {
+                    Some(p) => p.validate().map_err(pose_err),
+                    None => Ok(()),
+                }
+            }
+        }
     }
 }

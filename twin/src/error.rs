@@ -84,6 +84,26 @@ pub enum TwinError {
         /// The value.
         value: f64,
     },
+    /// A compiled model holds a non-finite number (a `nan` or `inf` in the object's file, or a
+    /// value that overflowed): the simulation would fault on its first step.
+    #[error(
+        "{context}: {element} has a non-finite {quantity} ({value}); check the object's file for nan or inf values"
+    )]
+    ModelNotFinite {
+        /// What was compiled.
+        context: String,
+        /// The element, e.g. `body 'box/lid'` or `geom 'box/panel' of body 'box'`.
+        element: String,
+        /// The quantity, e.g. `position (pos)`.
+        quantity: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// At the start state the object interpenetrates the robot (or the floor) deeper than
+    /// [`crate::twin::START_PENETRATION_TOLERANCE_M`]: the contact forces of the first steps
+    /// would move the object, and that motion would count as the robot's progress.
+    #[error("{0}")]
+    StartOverlap(Box<StartOverlap>),
     /// Writing an output file failed.
     #[error("writing {path}: {message}")]
     Output {
@@ -95,6 +115,28 @@ pub enum TwinError {
     /// The robot description could not be read by the controller's parser.
     #[error(transparent)]
     Description(#[from] flowbot_controller::DescriptionError),
+}
+
+/// Where the object overlaps the robot or the floor at the start ([`TwinError::StartOverlap`]).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[error(
+    "the object overlaps {other} at the start: object geom {object_geom} of body '{object_body}' penetrates {other_geom} of body '{other_body}' by {depth_mm:.1} mm (at most {tolerance_mm} mm is accepted); place the object elsewhere (object pose or placement) or start the robot in another pose (robot.initial_pose)"
+)]
+pub struct StartOverlap {
+    /// "the robot" or "the floor".
+    pub other: &'static str,
+    /// The object's geom (`'name'`, or `#id` when unnamed).
+    pub object_geom: String,
+    /// The body it belongs to.
+    pub object_body: String,
+    /// The robot's or the floor's geom.
+    pub other_geom: String,
+    /// The body it belongs to.
+    pub other_body: String,
+    /// Penetration depth [mm].
+    pub depth_mm: f64,
+    /// The accepted depth [mm].
+    pub tolerance_mm: f64,
 }
 
 /// Result alias for the twin.

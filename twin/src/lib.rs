@@ -21,6 +21,7 @@ pub mod observation;
 pub mod output;
 pub mod perception;
 pub mod scene;
+mod start_checks;
 pub mod twin;
 pub mod variation;
 mod xml;

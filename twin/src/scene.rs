@@ -1,6 +1,7 @@
 //! Scene assembly: floor, lights, the robot, one articulated object and the depth camera, merged
 //! into one self-contained MJCF text.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use flowbot_objects::{JointType, ObjectModel, PartSpec};
@@ -33,17 +34,161 @@ pub fn camera_axes(position: [f64; 3], look_at: [f64; 3]) -> ([f64; 3], [f64; 3]
     ([right.x, right.y, right.z], [up.x, up.y, up.z])
 }
 
-/// Load an object from a user's MJCF file: its sections, with asset paths made absolute.
-fn load_mjcf_object(cfg: &MjcfObjectConfig) -> Result<(ObjectModel, String)> {
-    let path_s = cfg.path.display().to_string();
-    let text = std::fs::read_to_string(&cfg.path).map_err(|e| TwinError::Mjcf {
-        source_name: path_s.clone(),
-        message: format!("cannot read: {e}"),
-    })?;
-    let doc = Document::parse(&text).map_err(|e| TwinError::Mjcf {
-        source_name: path_s.clone(),
+/// Most levels of nested `<include>` files.
+pub const MAX_INCLUDE_DEPTH: usize = 16;
+/// Largest MJCF text after inlining the includes [bytes] (64 MiB): a file that includes another
+/// many times, which includes another many times, grows exponentially.
+pub const MAX_EXPANDED_BYTES: usize = 64 << 20;
+/// Most nested elements of a user's MJCF object file, `<mujoco>` counted as 1 (MuJoCo's XML
+/// reader stops at 500 levels, and the object's bodies keep their depth in the scene).
+pub const MAX_MJCF_NESTING: usize = 495;
+
+/// `text` (the MJCF file `path`) with every `<include file="…"/>` replaced by the children of the
+/// included file's `<mujoco>` root, recursively; with `body_only`, only the children of `text`'s
+/// own `<mujoco>` root (an included file). Included paths are relative to the including file's
+/// folder. Every file is parsed once as written (never the expanded text). A missing or
+/// unreadable file, a malformed one, a cycle, more than [`MAX_INCLUDE_DEPTH`] levels or more than
+/// [`MAX_EXPANDED_BYTES`] of text is an error naming the including file, the line of the include
+/// and the resolved path.
+fn expand_includes(
+    text: &str,
+    path: &Path,
+    stack: &mut Vec<PathBuf>,
+    cache: &mut HashMap<PathBuf, String>,
+    body_only: bool,
+) -> Result<String> {
+    let path_s = path.display().to_string();
+    let doc = parse_mjcf(text, &path_s)?;
+    let root = doc.root_element();
+    let (lo, hi) = if body_only {
+        if !root.has_tag_name("mujoco") {
+            return Err(TwinError::Mjcf {
+                source_name: path_s,
+                message: format!(
+                    "root element is <{}>; an included file's root must be <mujoco>",
+                    root.tag_name().name()
+                ),
+            });
+        }
+        match (root.first_child(), root.last_child()) {
+            (Some(a), Some(b)) => (a.range().start, b.range().end),
+            _ => return Ok(String::new()),
+        }
+    } else {
+        (0, text.len())
+    };
+    let includes: Vec<roxmltree::Node<'_, '_>> = root
+        .descendants()
+        .filter(|n| n.has_tag_name("include"))
+        .collect();
+    if includes.is_empty() {
+        return Ok(text[lo..hi].to_string());
+    }
+    let dir = path.parent().unwrap_or(Path::new("."));
+    // Line numbers from one index of the line breaks (`text_pos_at` scans from the start).
+    let newlines: Vec<usize> = text
+        .bytes()
+        .enumerate()
+        .filter(|(_, b)| *b == b'\n')
+        .map(|(i, _)| i)
+        .collect();
+    let mut out = String::with_capacity(hi - lo);
+    let mut at = lo;
+    for inc in includes {
+        let start = inc.range().start;
+        let line = newlines.partition_point(|&p| p < start) + 1;
+        let err = |message: String| TwinError::Mjcf {
+            source_name: format!("{path_s}:{line}"),
+            message,
+        };
+        let file = inc
+            .attribute("file")
+            .ok_or_else(|| err("<include> lacks its 'file' attribute".into()))?;
+        let resolved = std::path::absolute(dir.join(file)).unwrap_or_else(|_| dir.join(file));
+        if stack.len() >= MAX_INCLUDE_DEPTH {
+            return Err(err(format!(
+                "<include file=\"{file}\">: more than {MAX_INCLUDE_DEPTH} levels of nested includes"
+            )));
+        }
+        if stack.contains(&resolved) {
+            return Err(err(format!(
+                "<include file=\"{file}\">: {} includes itself (through {})",
+                resolved.display(),
+                stack
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(" → ")
+            )));
+        }
+        // A file expanded once expands the same everywhere (its includes are relative to it, and
+        // a cycle through it would have been found then).
+        if !cache.contains_key(&resolved) {
+            let inner_text = std::fs::read_to_string(&resolved).map_err(|e| {
+                err(format!(
+                    "<include file=\"{file}\">: cannot read {}: {e}",
+                    resolved.display()
+                ))
+            })?;
+            stack.push(resolved.clone());
+            let body = expand_includes(&inner_text, &resolved, stack, cache, true)?;
+            stack.pop();
+            cache.insert(resolved.clone(), body);
+        }
+        let body = cache.get(&resolved).map(String::as_str).unwrap_or("");
+        let r = inc.range();
+        out.push_str(&text[at..r.start]);
+        out.push_str(body);
+        at = r.end;
+        if out.len() > MAX_EXPANDED_BYTES {
+            return Err(err(format!(
+                "<include file=\"{file}\">: the includes expand to more than {} MiB of MJCF",
+                MAX_EXPANDED_BYTES >> 20
+            )));
+        }
+    }
+    out.push_str(&text[at..hi]);
+    Ok(out)
+}
+
+/// Parse MJCF text from `source_name`, refusing more than [`MAX_MJCF_NESTING`] levels of nested
+/// elements before the (recursive) XML parser sees them.
+fn parse_mjcf<'t>(text: &'t str, source_name: &str) -> Result<Document<'t>> {
+    let depth = flowbot_objects::xml_depth::nesting_bound(text);
+    if depth > MAX_MJCF_NESTING {
+        return Err(TwinError::Mjcf {
+            source_name: source_name.to_string(),
+            message: format!(
+                "elements nest {depth} levels deep; at most {MAX_MJCF_NESTING} are supported"
+            ),
+        });
+    }
+    Document::parse(text).map_err(|e| TwinError::Mjcf {
+        source_name: source_name.to_string(),
         message: format!("XML parse error: {e}"),
+    })
+}
+
+/// Load an object from a user's MJCF file: its sections, with asset paths made absolute and
+/// `<include>`s inlined.
+fn load_mjcf_object(cfg: &MjcfObjectConfig) -> Result<(ObjectModel, String)> {
+    let abs = std::path::absolute(&cfg.path).unwrap_or_else(|_| cfg.path.clone());
+    let path_s = abs.display().to_string();
+    let raw = std::fs::read_to_string(&abs).map_err(|e| {
+        TwinError::config(
+            "object.path",
+            &path_s,
+            format!("cannot read the MJCF file: {e}"),
+        )
     })?;
+    let text = expand_includes(
+        &raw,
+        &abs,
+        &mut vec![abs.clone()],
+        &mut HashMap::new(),
+        false,
+    )?;
+    let doc = parse_mjcf(&text, &path_s)?;
     let root = doc.root_element();
     if !root.has_tag_name("mujoco") {
         return Err(TwinError::Mjcf {
@@ -64,8 +209,7 @@ fn load_mjcf_object(cfg: &MjcfObjectConfig) -> Result<(ObjectModel, String)> {
             message: "the scene is assembled in radians: declare <compiler angle=\"radian\"/> in the object file (angles found in degrees)".into(),
         });
     }
-    let base_dir = cfg
-        .path
+    let base_dir = abs
         .parent()
         .map(Path::to_path_buf)
         .unwrap_or_else(|| PathBuf::from("."));
@@ -141,7 +285,8 @@ fn load_urdf_object(cfg: &UrdfObjectConfig) -> Result<ObjectModel> {
         }],
         ..UrdfOptions::default()
     };
-    urdf_object(&cfg.path, &options).map_err(|e| match e {
+    let abs = std::path::absolute(&cfg.path).unwrap_or_else(|_| cfg.path.clone());
+    urdf_object(&abs, &options).map_err(|e| match e {
         UrdfError::UnknownJoint { path, name, known } => TwinError::UnknownName {
             kind: "joint",
             name,
@@ -154,7 +299,8 @@ fn load_urdf_object(cfg: &UrdfObjectConfig) -> Result<ObjectModel> {
         },
         e @ (UrdfError::FixedJoint { .. }
         | UrdfError::NoRange { .. }
-        | UrdfError::EmptyRange { .. }) => {
+        | UrdfError::EmptyRange { .. }
+        | UrdfError::ImplausibleRange { .. }) => {
             TwinError::config("object.joint", &cfg.joint, e.to_string())
         }
         UrdfError::InvalidOption {
@@ -162,7 +308,7 @@ fn load_urdf_object(cfg: &UrdfObjectConfig) -> Result<ObjectModel> {
             value,
             reason,
         } => TwinError::config(format!("object.{field}"), value, reason),
-        e => TwinError::config("object.path", cfg.path.display(), e.to_string()),
+        e => TwinError::config("object.path", abs.display(), e.to_string()),
     })
 }
 

@@ -12,6 +12,8 @@ use crate::config::{ObjectConfig, SceneConfig};
 use crate::drive::{ARM_DOF, DriveGains, servo_torque};
 use crate::error::{Result, TwinError};
 use crate::scene::{AssembledScene, assemble};
+pub use crate::start_checks::START_PENETRATION_TOLERANCE_M;
+use crate::start_checks::{body_label, check_model_finite, check_start_overlap, in_subtree};
 
 /// MuJoCo warning names, index-aligned with `mjtWarning`.
 pub const WARNING_NAMES: [&str; 7] = [
@@ -179,6 +181,14 @@ fn movable_joints_under(model: &MjModel, root: usize) -> Vec<String> {
 
 impl Twin {
     /// Assemble, compile and initialise the scene.
+    ///
+    /// Besides MuJoCo's own checks, the compiled scene is refused when a body, geom, joint or site
+    /// holds a non-finite number; when the object's root body is the world or the robot's, or a
+    /// part's body or joint is not the object's (a part's body must be the body its joint moves,
+    /// inside the object's root body); when a part's joint has no range, a reversed range or an
+    /// implausible one ([`flowbot_objects::model::implausible_range`]); and when, at the start
+    /// state, an object geom penetrates a robot geom or the floor deeper than
+    /// [`START_PENETRATION_TOLERANCE_M`].
     pub fn new(config: &SceneConfig) -> Result<Self> {
         let mut scene = assemble(config)?;
         let context = match &config.object {
@@ -188,9 +198,10 @@ impl Twin {
             ObjectConfig::Benchmark(b) => format!("robot + benchmark instance '{}'", b.id),
         };
         let mut model = MjModel::from_xml_string(&scene.xml).map_err(|e| TwinError::Compile {
-            context,
+            context: context.clone(),
             message: e.to_string(),
         })?;
+        check_model_finite(&model, &context)?;
         // Never let MuJoCo silently reset a diverged state: warnings become errors in `step`.
         model.opt_mut().disableflags |= mjtDisableBit::mjDSBL_AUTORESET as i32;
         let robot = RobotDescription::from_mjcf(
@@ -238,6 +249,15 @@ impl Twin {
             ctx,
         )?;
         let object_ctx = format!("object '{}'", scene.object.name);
+        let is_mjcf = matches!(config.object, ObjectConfig::Mjcf(_));
+        // Field names of the user's MJCF object; the generated objects name their parts.
+        let part_field = |k: usize, name: &str, what: &str| {
+            if is_mjcf {
+                format!("object.parts[{k}].{what}")
+            } else {
+                format!("object part '{name}' {what}")
+            }
+        };
         let object_root = lookup(
             &model,
             MjtObjBase::mjOBJ_BODY,
@@ -245,8 +265,33 @@ impl Twin {
             &scene.object.root_body,
             &object_ctx,
         )?;
+        let parent = model.body_parentid().to_vec();
+        let root_field = if is_mjcf {
+            "object.root_body"
+        } else {
+            "object root body"
+        };
+        if object_root == 0 {
+            return Err(TwinError::config(
+                root_field,
+                &scene.object.root_body,
+                "is the world body, which holds the floor and the robot; name the object's own top body",
+            ));
+        }
+        if in_subtree(&parent, object_root, robot_root)
+            || in_subtree(&parent, robot_root, object_root)
+        {
+            return Err(TwinError::config(
+                root_field,
+                &scene.object.root_body,
+                format!(
+                    "is part of the robot (its body tree contains or lies inside the robot's root body '{}'); name the object's own top body",
+                    flowbot_robots::sawyer::ROOT_BODY
+                ),
+            ));
+        }
         let mut parts = Vec::new();
-        for spec in scene.object.parts.iter_mut() {
+        for (k, spec) in scene.object.parts.iter_mut().enumerate() {
             let body_id = lookup(
                 &model,
                 MjtObjBase::mjOBJ_BODY,
@@ -254,6 +299,22 @@ impl Twin {
                 &spec.body,
                 &object_ctx,
             )?;
+            if !in_subtree(&parent, body_id, object_root) {
+                return Err(TwinError::config(
+                    part_field(k, &spec.name, "body"),
+                    &spec.body,
+                    format!(
+                        "part '{}': the body is not inside the object's root body '{}'{}",
+                        spec.name,
+                        scene.object.root_body,
+                        if in_subtree(&parent, body_id, robot_root) {
+                            " (it is the robot's)"
+                        } else {
+                            ""
+                        }
+                    ),
+                ));
+            }
             // An unknown name lists the object's hinge and slide joints: a body without a joint
             // (a fixed one) cannot be a part.
             let joint_id = model
@@ -267,13 +328,46 @@ impl Twin {
                     ),
                     known: movable_joints_under(&model, object_root).join(", "),
                 })?;
+            let joint_body = model.jnt_bodyid()[joint_id] as usize;
+            if !in_subtree(&parent, joint_body, object_root) {
+                return Err(TwinError::config(
+                    part_field(k, &spec.name, "joint"),
+                    &spec.joint,
+                    format!(
+                        "part '{}': the joint moves body '{}', which is not inside the object's root body '{}'{}; the object's movable joints: {}",
+                        spec.name,
+                        body_label(&model, joint_body),
+                        scene.object.root_body,
+                        if in_subtree(&parent, joint_body, robot_root) {
+                            " (it is the robot's)"
+                        } else {
+                            ""
+                        },
+                        movable_joints_under(&model, object_root).join(", ")
+                    ),
+                ));
+            }
+            if joint_body != body_id {
+                return Err(TwinError::config(
+                    part_field(k, &spec.name, "body"),
+                    &spec.body,
+                    format!(
+                        "part '{}': joint '{}' moves body '{}', not '{}'; the part's body must be the body its joint moves (set body = \"{}\")",
+                        spec.name,
+                        spec.joint,
+                        body_label(&model, joint_body),
+                        spec.body,
+                        body_label(&model, joint_body)
+                    ),
+                ));
+            }
             let jt = model.jnt_type()[joint_id];
             let joint_type = match jt {
                 mjtJoint::mjJNT_HINGE => JointType::Revolute,
                 mjtJoint::mjJNT_SLIDE => JointType::Prismatic,
                 other => {
                     return Err(TwinError::config(
-                        format!("object part '{}' joint", spec.name),
+                        part_field(k, &spec.name, "joint"),
                         &spec.joint,
                         format!(
                             "is a {other:?} joint; only hinge and slide joints can be articulated"
@@ -281,18 +375,43 @@ impl Twin {
                     ));
                 }
             };
+            let r = model.jnt_range()[joint_id];
             if !model.jnt_limited()[joint_id] {
+                let reason = if r[0] > r[1] {
+                    format!(
+                        "its range is reversed: lower {} > upper {}; write range=\"{} {}\" (closed = lower end, open = upper end)",
+                        r[0], r[1], r[1], r[0]
+                    )
+                } else {
+                    "has no range; closed and open states are the ends of the joint range".into()
+                };
                 return Err(TwinError::config(
-                    format!("object part '{}' joint", spec.name),
+                    part_field(k, &spec.name, "joint"),
                     &spec.joint,
-                    "has no range; closed and open states are the ends of the joint range",
+                    reason,
                 ));
             }
-            if let ObjectConfig::Mjcf(_) = &config.object {
-                let r = model.jnt_range()[joint_id];
+            if is_mjcf {
                 spec.joint_type = joint_type;
                 spec.closed = r[0];
                 spec.open = r[1];
+            }
+            if let Some(reason) =
+                flowbot_objects::model::implausible_range(joint_type, spec.closed, spec.open)
+            {
+                return Err(TwinError::config(
+                    part_field(k, &spec.name, "joint"),
+                    &spec.joint,
+                    format!(
+                        "closed {} and open {} {}: {reason}",
+                        spec.closed,
+                        spec.open,
+                        match joint_type {
+                            JointType::Revolute => "rad",
+                            JointType::Prismatic => "m",
+                        }
+                    ),
+                ));
             }
             parts.push(PartRuntime {
                 name: spec.name.clone(),
@@ -303,6 +422,25 @@ impl Twin {
                 closed: spec.closed,
                 open: spec.open,
             });
+        }
+        for (k, p) in parts.iter().enumerate() {
+            if let Some(first) = parts[..k].iter().position(|q| q.name == p.name) {
+                return Err(TwinError::config(
+                    part_field(k, &p.name, "name"),
+                    &p.name,
+                    format!("is also the name of part {first}; part names must be unique"),
+                ));
+            }
+            if let Some(first) = parts[..k].iter().position(|q| q.joint_id == p.joint_id) {
+                return Err(TwinError::config(
+                    part_field(k, &p.name, "joint"),
+                    &scene.object.parts[k].joint,
+                    format!(
+                        "also moves part '{}'; each part needs its own joint",
+                        parts[first].name
+                    ),
+                ));
+            }
         }
         let target = parts
             .iter()
@@ -326,7 +464,6 @@ impl Twin {
         )?;
 
         // Segmentation per geom: walk up the body tree.
-        let parent = model.body_parentid().to_vec();
         let mut geom_segment = Vec::with_capacity(model.ffi().ngeom as usize);
         for &b0 in model.geom_bodyid() {
             let mut b = b0 as usize;
@@ -403,6 +540,7 @@ impl Twin {
         twin.apply_command();
         twin.data.forward();
         twin.check_warnings()?;
+        check_start_overlap(&mut twin.data, &twin.geom_segment)?;
         Ok(twin)
     }
 
