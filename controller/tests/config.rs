@@ -188,3 +188,72 @@ fn when_an_inference_fraction_or_tolerance_is_out_of_range_expect_an_error_namin
         .unwrap();
     }
 }
+
+#[test]
+fn when_a_step_size_or_step_count_would_make_an_unbounded_plan_expect_an_error_naming_it() {
+    let cases: [(&str, ControllerConfig); 7] = [
+        (
+            "revolute_step_rad",
+            ControllerConfig {
+                revolute_step_rad: 1e-6f64.to_radians(),
+                ..Default::default()
+            },
+        ),
+        (
+            "prismatic_step_m",
+            ControllerConfig {
+                prismatic_step_m: 1e-9,
+                ..Default::default()
+            },
+        ),
+        (
+            "horizon_steps",
+            ControllerConfig {
+                horizon_steps: 1_000_000,
+                ..Default::default()
+            },
+        ),
+        (
+            "max_steps",
+            ControllerConfig {
+                max_steps: 1_000_000_000,
+                ..Default::default()
+            },
+        ),
+        (
+            "goal_angle_rad",
+            ControllerConfig {
+                goal_angle_rad: 1e300,
+                ..Default::default()
+            },
+        ),
+        (
+            "goal_length_m",
+            ControllerConfig {
+                goal_length_m: 1e9,
+                ..Default::default()
+            },
+        ),
+        (
+            "timeout_s",
+            ControllerConfig {
+                timeout_s: f64::INFINITY,
+                ..Default::default()
+            },
+        ),
+    ];
+    for (field, cfg) in cases {
+        let msg = refused(cfg);
+        assert!(msg.contains(field), "{field}: {msg}");
+    }
+    // The ends of the accepted ranges.
+    for (rev_deg, pri_m) in [(0.1, 0.001), (45.0, 0.2)] {
+        ControllerConfig {
+            revolute_step_rad: f64::to_radians(rev_deg),
+            prismatic_step_m: pri_m,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap();
+    }
+}

@@ -100,6 +100,14 @@ pub const MAX_REGRASPS: usize = 5;
 /// Largest accepted `max_stall_recoveries`.
 pub const MAX_STALL_RECOVERIES: usize = 5;
 
+/// The most steps of a horizon or of one episode ([`ControllerConfig::horizon_steps`],
+/// [`ControllerConfig::max_steps`]).
+pub const MAX_PLAN_STEPS: usize = 1000;
+/// The smallest revolute step size [rad] (0.1°).
+pub const MIN_REVOLUTE_STEP_RAD: f64 = 0.1 * (std::f64::consts::PI / 180.0);
+/// The largest revolute step size [rad] (45°).
+pub const MAX_REVOLUTE_STEP_RAD: f64 = std::f64::consts::FRAC_PI_4;
+
 /// Everything the controller needs besides the robot description.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -108,17 +116,17 @@ pub struct ControllerConfig {
     pub rate_hz: f64,
     /// Policy.
     pub policy: Policy,
-    /// MPC horizon H: trajectory steps executed before re-observing.
+    /// MPC horizon H: trajectory steps executed before re-observing (1 … 1000).
     pub horizon_steps: usize,
-    /// Revolute step size φ_g / K [rad].
+    /// Revolute step size φ_g / K [rad] (0.1° … 45°).
     pub revolute_step_rad: f64,
-    /// Prismatic step size l_g / K [m].
+    /// Prismatic step size l_g / K [m] (0.001 … 0.2).
     pub prismatic_step_m: f64,
     /// Goal angle φ_g (large enough to reach the open state) [rad].
     pub goal_angle_rad: f64,
     /// Goal length l_g [m].
     pub goal_length_m: f64,
-    /// Most articulation steps in one episode (all replans together).
+    /// Most articulation steps in one episode (all replans together; 1 … 1000).
     pub max_steps: usize,
     /// Pre-grasp stand-off along the approach [m].
     pub pregrasp_distance_m: f64,
@@ -403,8 +411,57 @@ impl ControllerConfig {
                 reason: "must be a fraction within (0, 1]",
             });
         }
-        // Closed ranges, in this order: (field, value, lowest, highest, reason).
+        for (field, value, most) in [
+            ("horizon_steps", self.horizon_steps, MAX_PLAN_STEPS),
+            ("max_steps", self.max_steps, MAX_PLAN_STEPS),
+        ] {
+            if value > most {
+                return Err(ConfigError {
+                    field,
+                    value: value as f64,
+                    reason: "must be at most 1000 steps",
+                });
+            }
+        }
+        // Closed ranges, in this order: (field, value, lowest, highest, reason). The step
+        // sizes' lower bounds keep the K = goal / step waypoints of a plan bounded (at most
+        // 3,600 for a full turn at 0.1°, 2,000 for 2 m at 1 mm).
         let ranges = [
+            (
+                "revolute_step_rad",
+                self.revolute_step_rad,
+                MIN_REVOLUTE_STEP_RAD,
+                MAX_REVOLUTE_STEP_RAD,
+                "must be within 0.1° … 45° (0.001745 … 0.7854 rad)",
+            ),
+            (
+                "prismatic_step_m",
+                self.prismatic_step_m,
+                0.001,
+                0.2,
+                "must be within 0.001 … 0.2 m",
+            ),
+            (
+                "goal_angle_rad",
+                self.goal_angle_rad,
+                0.0,
+                std::f64::consts::TAU,
+                "must be within 0 … 2π rad (one full turn)",
+            ),
+            (
+                "goal_length_m",
+                self.goal_length_m,
+                0.0,
+                2.0,
+                "must be within 0 … 2 m",
+            ),
+            (
+                "timeout_s",
+                self.timeout_s,
+                0.0,
+                3600.0,
+                "must be within 0 … 3600 s",
+            ),
             (
                 "contact.edge_overlap_m",
                 self.contact.edge_overlap_m,
