@@ -71,6 +71,9 @@ pub const FORMAT_NAME: &str = "flowbot-flowprojnet-dataset";
 /// Version of the format this module reads and writes (shards' `version` key and
 /// [`DatasetIndex::version`]).
 pub const FORMAT_VERSION: u32 = 1;
+/// Most points per sample a shard may hold (N), the network's bound
+/// ([`crate::config::MAX_POINTS`]) [points].
+pub const MAX_POINTS: usize = crate::config::MAX_POINTS;
 /// File name of the index inside a dataset folder.
 pub const INDEX_FILE: &str = "index.json";
 /// File name extension of shards.
@@ -268,6 +271,20 @@ pub enum DatasetError {
         /// Points of this sample.
         found: usize,
     },
+    /// A size in the header is beyond what this format allows, or what memory can hold.
+    #[error("{file}: tensor '{tensor}' has {dim} = {found}, at most {max} allowed")]
+    TooLarge {
+        /// The file.
+        file: PathBuf,
+        /// Tensor name.
+        tensor: &'static str,
+        /// "S" (samples) or "N" (points).
+        dim: &'static str,
+        /// Size in the file.
+        found: usize,
+        /// The bound ([`MAX_POINTS`] for N; for S, what could be allocated).
+        max: usize,
+    },
     /// The index cannot be parsed or serialised.
     #[error("{file}: {message}")]
     Index {
@@ -453,7 +470,7 @@ impl Sample {
 pub struct DatasetIndex {
     /// Format version ([`FORMAT_VERSION`]).
     pub version: u32,
-    /// Points per sample N (every shard).
+    /// Points per sample N (every shard), 1 ..= [`MAX_POINTS`] ([`read_index`] checks).
     pub num_points: usize,
     /// Seed the dataset was generated from.
     pub seed: u64,
@@ -565,10 +582,20 @@ pub fn read_index(dir: &Path) -> Result<DatasetIndex, DatasetError> {
             });
         }
     }
-    serde_json::from_value(value).map_err(|e| DatasetError::Index {
-        file,
+    let index: DatasetIndex = serde_json::from_value(value).map_err(|e| DatasetError::Index {
+        file: file.clone(),
         message: format!("not a dataset index: {e}"),
-    })
+    })?;
+    if !(1..=MAX_POINTS).contains(&index.num_points) {
+        return Err(DatasetError::Index {
+            file,
+            message: format!(
+                "num_points is {}, must be in 1 ..= {MAX_POINTS} [points]",
+                index.num_points
+            ),
+        });
+    }
+    Ok(index)
 }
 
 /// Write `dir/index.json` atomically (temporary file + rename).
@@ -813,6 +840,23 @@ pub fn read_shard(path: &Path) -> Result<Vec<Sample>, DatasetError> {
         if name == "points" {
             s_count = s_here;
             n = n_here.unwrap_or(0);
+            if n > MAX_POINTS {
+                return Err(DatasetError::TooLarge {
+                    file,
+                    tensor: name,
+                    dim: "N",
+                    found: n,
+                    max: MAX_POINTS,
+                });
+            }
+            if s_count > 0 && n == 0 {
+                return Err(DatasetError::WrongShape {
+                    file,
+                    tensor: name,
+                    expected: "[S, N, 3] with N ≥ 1",
+                    found: shape.to_vec(),
+                });
+            }
         } else {
             if s_here != s_count {
                 return Err(DatasetError::Inconsistent {
@@ -838,7 +882,18 @@ pub fn read_shard(path: &Path) -> Result<Vec<Sample>, DatasetError> {
         checked.insert(name, Checked { data: view.data() });
     }
     let t = |name: &str| checked[name].data;
-    let mut samples = Vec::with_capacity(s_count);
+    // S is bounded by the file's size (every sample has bytes in `joint_type`); still, refuse
+    // rather than abort when the samples do not fit in memory.
+    let mut samples = Vec::new();
+    samples
+        .try_reserve_exact(s_count)
+        .map_err(|_| DatasetError::TooLarge {
+            file: file.clone(),
+            tensor: "points",
+            dim: "S",
+            found: s_count,
+            max: isize::MAX as usize / std::mem::size_of::<Sample>(),
+        })?;
     for k in 0..s_count {
         let per_point3 = |name: &str| (0..n).map(|i| read_vec3(t(name), k * n + i)).collect();
         let sample = Sample {
@@ -1336,5 +1391,85 @@ mod tests {
         );
         assert!(!path.exists());
         assert_eq!(fs::read_dir(&tmp.0).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn when_a_shard_claims_more_points_than_the_bound_expect_too_large_error() {
+        let tmp = Tmp::new("too-large");
+        let n = MAX_POINTS + 1;
+        let t: Vec<RawTensor> = TENSORS
+            .iter()
+            .map(|(name, dtype, layout)| {
+                let shape = match layout {
+                    Layout::Scalar => vec![1],
+                    Layout::Vec3 => vec![1, 3],
+                    Layout::PerPoint => vec![1, n],
+                    Layout::PerPoint3 => vec![1, n, 3],
+                };
+                let bytes =
+                    shape.iter().product::<usize>() * if *dtype == Dtype::U8 { 1 } else { 4 };
+                (*name, *dtype, shape, vec![0u8; bytes])
+            })
+            .collect();
+        let e = read_err(&tmp, &t, &META);
+        assert!(
+            matches!(
+                e,
+                DatasetError::TooLarge {
+                    tensor: "points",
+                    dim: "N",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("65536"), "{e}");
+    }
+
+    #[test]
+    fn when_a_shard_has_samples_of_zero_points_expect_wrong_shape_error() {
+        let tmp = Tmp::new("zero-points");
+        let t: Vec<RawTensor> = TENSORS
+            .iter()
+            .map(|(name, dtype, layout)| {
+                let (shape, bytes) = match layout {
+                    Layout::Scalar => (vec![2], 2 * if *dtype == Dtype::U8 { 1 } else { 4 }),
+                    Layout::Vec3 => (vec![2, 3], 24),
+                    Layout::PerPoint => (vec![2, 0], 0),
+                    Layout::PerPoint3 => (vec![2, 0, 3], 0),
+                };
+                (*name, *dtype, shape, vec![0u8; bytes])
+            })
+            .collect();
+        let e = read_err(&tmp, &t, &META);
+        assert!(
+            matches!(
+                e,
+                DatasetError::WrongShape {
+                    tensor: "points",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn when_an_index_claims_too_many_points_expect_error_naming_file_and_field() {
+        let tmp = Tmp::new("index-points");
+        for n in [0u64, 1_000_000_000_000] {
+            let index = serde_json::json!({
+                "version": FORMAT_VERSION, "num_points": n, "seed": 1,
+                "instances": [], "shards": [], "generator": null,
+            });
+            fs::write(tmp.0.join(INDEX_FILE), index.to_string()).unwrap();
+            let e = read_index(&tmp.0).unwrap_err();
+            let msg = e.to_string();
+            assert!(matches!(e, DatasetError::Index { .. }), "{msg}");
+            assert!(
+                msg.contains("index.json") && msg.contains("num_points"),
+                "{msg}"
+            );
+        }
     }
 }

@@ -2,6 +2,11 @@
 //! little-endian f32, with the model configuration as JSON in the metadata (`model_config`) and
 //! optionally the parameter ids (`param_ids`, so a saved optimiser state still matches after a
 //! reload).
+//!
+//! Reading checks the file before anything is allocated from it: the header's layout (every
+//! tensor's dtype, shape and data offsets, by name), the metadata (only the keys above, `format`
+//! equal to [`FORMAT`]), the configuration ([`ModelConfig::validate`] bounds every size) and every
+//! tensor's shape against the network's.
 
 use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
@@ -10,12 +15,14 @@ use burn::module::{Module, ModuleMapper, ModuleVisitor, Param, ParamId};
 use burn::tensor::{Device, Tensor, TensorData};
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 
+use serde::Deserialize;
+
 use crate::config::ModelConfig;
 use crate::model::FlowProjNet;
 
 /// Metadata key of the format tag.
 pub const FORMAT_KEY: &str = "format";
-/// Format tag value.
+/// Format tag value; the only one this module reads.
 pub const FORMAT: &str = "flowprojnet-v1";
 /// Metadata key of the model configuration (JSON).
 pub const CONFIG_KEY: &str = "model_config";
@@ -41,6 +48,27 @@ pub enum WeightsError {
         file: PathBuf,
         /// Parser message.
         reason: String,
+    },
+    /// The header describes a tensor's data inconsistently (offsets outside the data section,
+    /// overlapping or leaving gaps, a byte count that does not match the shape).
+    #[error("weights {file}: tensor {tensor}: {reason}")]
+    Layout {
+        /// The file.
+        file: PathBuf,
+        /// Tensor name.
+        tensor: String,
+        /// What is wrong, with the numbers.
+        reason: String,
+    },
+    /// The metadata's `format` is not [`FORMAT`].
+    #[error("weights {file}: metadata format is {found}, expected \"{expected}\"")]
+    Format {
+        /// The file.
+        file: PathBuf,
+        /// The value found (quoted), or "absent".
+        found: String,
+        /// The format this code reads ([`FORMAT`]).
+        expected: &'static str,
     },
     /// A metadata entry is missing or unreadable.
     #[error("weights {file}: metadata {key}: {reason}")]
@@ -295,11 +323,7 @@ impl ModuleMapper for Loader<'_> {
 /// Read the model configuration stored in `file`.
 pub fn read_config(file: &Path) -> Result<ModelConfig, WeightsError> {
     let bytes = read_bytes(file)?;
-    let (_, meta) = SafeTensors::read_metadata(&bytes).map_err(|e| WeightsError::Corrupt {
-        file: file.to_path_buf(),
-        reason: e.to_string(),
-    })?;
-    config_from(file, meta.metadata())
+    read_config_bytes(file, &bytes)
 }
 
 fn read_bytes(file: &Path) -> Result<Vec<u8>, WeightsError> {
@@ -309,18 +333,165 @@ fn read_bytes(file: &Path) -> Result<Vec<u8>, WeightsError> {
     })
 }
 
-fn config_from(
-    file: &Path,
-    meta: &Option<HashMap<String, String>>,
-) -> Result<ModelConfig, WeightsError> {
+/// The metadata of a weights file (every value a string, as safetensors stores them). Keys other
+/// than these are refused.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Metadata {
+    format: Option<String>,
+    model_config: Option<String>,
+    param_ids: Option<String>,
+}
+
+/// One tensor entry of a safetensors header.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct HeaderTensor {
+    dtype: String,
+    shape: Vec<u64>,
+    data_offsets: [u64; 2],
+}
+
+/// The checked header of a weights file.
+struct Header {
+    meta: Metadata,
+}
+
+/// Bytes of the length prefix of a safetensors file.
+const LENGTH_BYTES: usize = 8;
+
+/// Check the safetensors layout of `bytes` and read its metadata: every error names the file,
+/// and the tensor where one is concerned. Nothing is allocated from a size in the file (the
+/// header's length is checked against the file's).
+fn read_header(file: &Path, bytes: &[u8]) -> Result<Header, WeightsError> {
+    let corrupt = |reason: String| WeightsError::Corrupt {
+        file: file.to_path_buf(),
+        reason,
+    };
+    let Some((len, rest)) = bytes.split_first_chunk::<LENGTH_BYTES>() else {
+        return Err(corrupt(format!(
+            "{} bytes, shorter than the {LENGTH_BYTES}-byte header length",
+            bytes.len()
+        )));
+    };
+    let len = u64::from_le_bytes(*len);
+    let Some(head) = usize::try_from(len).ok().and_then(|n| rest.get(..n)) else {
+        return Err(corrupt(format!(
+            "header length {len} is more than the {} bytes after it",
+            rest.len()
+        )));
+    };
+    let data_len = (rest.len() - head.len()) as u64;
+    let text = std::str::from_utf8(head).map_err(|e| corrupt(format!("header: {e}")))?;
+    let entries: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_str(text).map_err(|e| corrupt(format!("header: {e}")))?;
+    let mut meta = None;
+    let mut tensors = Vec::new();
+    for (name, value) in entries {
+        if name == "__metadata__" {
+            let m: Metadata =
+                serde_json::from_value(value).map_err(|e| WeightsError::Metadata {
+                    file: file.to_path_buf(),
+                    key: "__metadata__",
+                    reason: e.to_string(),
+                })?;
+            meta = Some(m);
+            continue;
+        }
+        let layout = |reason: String| WeightsError::Layout {
+            file: file.to_path_buf(),
+            tensor: name.clone(),
+            reason,
+        };
+        let t: HeaderTensor =
+            serde_json::from_value(value).map_err(|e| layout(format!("header entry: {e}")))?;
+        if t.dtype != "F32" {
+            return Err(WeightsError::Tensor {
+                file: file.to_path_buf(),
+                tensor: name,
+                reason: format!("dtype {}, expected F32", t.dtype),
+            });
+        }
+        let [start, end] = t.data_offsets;
+        if start > end || end > data_len {
+            return Err(layout(format!(
+                "data offsets [{start}, {end}] are not within the {data_len}-byte data section"
+            )));
+        }
+        let bytes_needed = t
+            .shape
+            .iter()
+            .try_fold(4u64, |acc, &d| acc.checked_mul(d))
+            .ok_or_else(|| layout(format!("shape {:?} overflows", t.shape)))?;
+        if end - start != bytes_needed {
+            return Err(layout(format!(
+                "data offsets [{start}, {end}] hold {} bytes, shape {:?} of F32 needs {bytes_needed}",
+                end - start,
+                t.shape
+            )));
+        }
+        tensors.push((start, end, name));
+    }
+    // The tensors must tile the data section in offset order, without gaps or overlaps.
+    tensors.sort();
+    let mut at = 0u64;
+    for (start, end, name) in &tensors {
+        if *start != at {
+            return Err(WeightsError::Layout {
+                file: file.to_path_buf(),
+                tensor: name.clone(),
+                reason: format!(
+                    "data starts at byte {start}, expected {at} ({})",
+                    if *start < at {
+                        "overlaps the tensor before"
+                    } else {
+                        "leaves a gap"
+                    }
+                ),
+            });
+        }
+        at = *end;
+    }
+    if at != data_len {
+        return Err(corrupt(format!(
+            "the tensors cover {at} bytes of the {data_len}-byte data section"
+        )));
+    }
+    let meta = meta.unwrap_or(Metadata {
+        format: None,
+        model_config: None,
+        param_ids: None,
+    });
+    match meta.format.as_deref() {
+        Some(FORMAT) => {}
+        other => {
+            return Err(WeightsError::Format {
+                file: file.to_path_buf(),
+                found: other.map_or_else(|| "absent".to_string(), |f| format!("{f:?}")),
+                expected: FORMAT,
+            });
+        }
+    }
+    Ok(Header { meta })
+}
+
+/// Read the model configuration of weights held in memory (the header, the metadata and the
+/// configuration checked as [`load_bytes`] does, no tensor read, no network built); `file` names
+/// them in errors.
+pub fn read_config_bytes(file: &Path, bytes: &[u8]) -> Result<ModelConfig, WeightsError> {
+    let header = read_header(file, bytes)?;
+    config_from(file, &header.meta)
+}
+
+fn config_from(file: &Path, meta: &Metadata) -> Result<ModelConfig, WeightsError> {
     let m = |reason: String| WeightsError::Metadata {
         file: file.to_path_buf(),
         key: CONFIG_KEY,
         reason,
     };
     let text = meta
-        .as_ref()
-        .and_then(|m| m.get(CONFIG_KEY))
+        .model_config
+        .as_deref()
         .ok_or_else(|| m("absent".to_string()))?;
     let cfg: ModelConfig = serde_json::from_str(text).map_err(|e| m(e.to_string()))?;
     cfg.validate().map_err(|e| m(e.to_string()))?;
@@ -351,12 +522,7 @@ pub fn load_bytes(
     bytes: &[u8],
     device: &Device,
 ) -> Result<(FlowProjNet, ModelConfig), WeightsError> {
-    let corrupt = |e: safetensors::SafeTensorError| WeightsError::Corrupt {
-        file: file.to_path_buf(),
-        reason: e.to_string(),
-    };
-    let (_, meta) = SafeTensors::read_metadata(bytes).map_err(corrupt)?;
-    let cfg = config_from(file, meta.metadata())?;
+    let cfg = read_config_bytes(file, bytes)?;
     let model = FlowProjNet::new(&cfg, device).map_err(|e| WeightsError::Metadata {
         file: file.to_path_buf(),
         key: CONFIG_KEY,
@@ -377,17 +543,16 @@ fn load_into(file: &Path, bytes: &[u8], model: FlowProjNet) -> Result<FlowProjNe
         file: file.to_path_buf(),
         reason: e.to_string(),
     };
+    let header = read_header(file, bytes)?;
     let st = SafeTensors::deserialize(bytes).map_err(corrupt)?;
-    let (_, meta) = SafeTensors::read_metadata(bytes).map_err(corrupt)?;
-    let ids: HashMap<String, u64> =
-        match meta.metadata().as_ref().and_then(|m| m.get(PARAM_IDS_KEY)) {
-            Some(text) => serde_json::from_str(text).map_err(|e| WeightsError::Metadata {
-                file: file.to_path_buf(),
-                key: PARAM_IDS_KEY,
-                reason: e.to_string(),
-            })?,
-            None => HashMap::new(),
-        };
+    let ids: HashMap<String, u64> = match &header.meta.param_ids {
+        Some(text) => serde_json::from_str(text).map_err(|e| WeightsError::Metadata {
+            file: file.to_path_buf(),
+            key: PARAM_IDS_KEY,
+            reason: e.to_string(),
+        })?,
+        None => HashMap::new(),
+    };
     let mut loader = Loader {
         path: Vec::new(),
         st: &st,

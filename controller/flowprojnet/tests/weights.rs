@@ -89,10 +89,13 @@ fn write_custom(
             TensorView::new(Dtype::F32, vec![2], &zeros).unwrap(),
         ));
     }
-    let meta = std::collections::HashMap::from([(
-        weights::CONFIG_KEY.to_string(),
-        serde_json::to_string(cfg).unwrap(),
-    )]);
+    let meta = std::collections::HashMap::from([
+        (
+            weights::CONFIG_KEY.to_string(),
+            serde_json::to_string(cfg).unwrap(),
+        ),
+        (weights::FORMAT_KEY.to_string(), weights::FORMAT.to_string()),
+    ]);
     std::fs::write(file, safetensors::serialize(views, Some(meta)).unwrap()).unwrap();
 }
 
