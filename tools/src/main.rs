@@ -2,8 +2,11 @@
 
 use std::path::PathBuf;
 
+use std::process::ExitCode;
+
 use anyhow::Result;
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, CommandFactory, FromArgMatches, Parser, Subcommand};
+use flowbot_tools::output::StdoutError;
 use tracing_subscriber::EnvFilter;
 
 mod commands;
@@ -63,14 +66,54 @@ enum Command {
     Metrics(commands::metrics::MetricsCmd),
 }
 
-fn main() -> Result<()> {
+/// Exit status when the reader of standard output closed the pipe (128 + SIGPIPE, as the
+/// shell's own tools): the command ends quietly.
+const EXIT_BROKEN_PIPE: u8 = 141;
+
+/// Let every subcommand (and theirs) take negative numbers as option values, so
+/// `--latency-s -0.1` reaches the option's own check instead of reading as a flag.
+fn allow_negative_numbers(cmd: clap::Command) -> clap::Command {
+    cmd.mut_args(|a| {
+        if a.get_action().takes_values() {
+            a.allow_negative_numbers(true)
+        } else {
+            a
+        }
+    })
+    .mut_subcommands(allow_negative_numbers)
+}
+
+fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(
             EnvFilter::try_from_env("FLOWBOT_LOG").unwrap_or_else(|_| EnvFilter::new("warn")),
         )
         .with_writer(std::io::stderr)
         .init();
-    let cli = Cli::parse();
+    let matches = allow_negative_numbers(Cli::command()).get_matches();
+    let cli = match Cli::from_arg_matches(&matches) {
+        Ok(c) => c,
+        Err(e) => e.exit(),
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e)
+            if e.chain().any(|c| {
+                c.downcast_ref::<StdoutError>()
+                    .is_some_and(|s| s.is_broken_pipe())
+            }) =>
+        {
+            ExitCode::from(EXIT_BROKEN_PIPE)
+        }
+        Err(e) => {
+            use std::io::Write;
+            let _ = writeln!(std::io::stderr(), "Error: {e:?}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Scene(c) => c.run(),
         Command::Observe(c) => c.run(),

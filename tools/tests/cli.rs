@@ -153,6 +153,8 @@ fn when_metrics_gets_an_opening_outside_zero_to_one_expect_an_error_naming_the_o
 #[test]
 fn when_run_executes_one_episode_expect_trace_replans_and_summary() {
     let dir = tmp("run");
+    // A fault.json of an earlier run does not stay beside this run's outputs.
+    std::fs::write(dir.join("fault.json"), b"{\"stale\": true}").unwrap();
     let out = flowbot()
         .args(["run", "--part", "drawer", "--perception", "oracle", "--out"])
         .arg(&dir)
@@ -169,6 +171,18 @@ fn when_run_executes_one_episode_expect_trace_replans_and_summary() {
     let replans: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("replans.json")).unwrap()).unwrap();
     assert!(replans.as_array().unwrap().len() >= 2);
+    assert!(
+        !dir.join("fault.json").exists(),
+        "a stale fault.json stayed beside a run without a fault"
+    );
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        names.iter().all(|n| !n.contains(".tmp-")),
+        "temporary files left: {names:?}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -216,6 +230,46 @@ fn when_eval_is_interrupted_and_rerun_expect_it_resumes_without_repeating_episod
         table.contains("| flowbot_pp (oracle) |") && table.contains("Success rate"),
         "{table}"
     );
+    assert!(table.contains("2 episodes;"), "{table}");
+    let jsonl = dir.join("results.jsonl");
+    let before = std::fs::read(&jsonl).unwrap();
+
+    // A part, a policy and a perception given twice run once and count once.
+    let mut twice = args("2");
+    twice.args(["--parts", "drawer,drawer", "--perceptions", "oracle,oracle"]);
+    let out = twice.output().unwrap();
+    assert_ok(&out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("0 episodes to run (2 already in"), "{text}");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--parts: 'drawer' given more than once"),
+        "{err}"
+    );
+    let table = std::fs::read_to_string(dir.join("table.md")).unwrap();
+    assert!(table.contains("2 episodes;"), "{table}");
+
+    // Resuming with other settings is refused, naming what differs; nothing is changed.
+    let mut other = args("2");
+    other.args(["--horizon", "3"]);
+    let out = other.output().unwrap();
+    assert!(!out.status.success(), "resumed with another horizon");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("controller.horizon_steps") && err.contains("--fresh"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&jsonl).unwrap(), before);
+
+    // A torn last line (a kill mid-write) is cut off on resume; the rows before it stay.
+    let mut torn = before.clone();
+    torn.extend_from_slice(b"{\"part\":\"drawer\",\"pol");
+    std::fs::write(&jsonl, &torn).unwrap();
+    let out = args("2").output().unwrap();
+    assert_ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("removed a torn last line"), "{err}");
+    assert_eq!(std::fs::read(&jsonl).unwrap(), before);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

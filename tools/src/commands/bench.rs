@@ -5,6 +5,7 @@ use std::time::Instant;
 use anyhow::Result;
 use clap::Args;
 use flowbot_controller::JointCommand;
+use flowbot_tools::outln;
 use flowbot_twin::Twin;
 use flowbot_twin::camera::CameraRays;
 use flowbot_twin::labels::compute_labels;
@@ -25,37 +26,40 @@ pub struct BenchCmd {
     observations: usize,
 }
 
-fn stats(name: &str, unit_scale: f64, unit: &str, mut v: Vec<f64>) {
+fn stats(name: &str, unit_scale: f64, unit: &str, mut v: Vec<f64>) -> Result<()> {
     v.sort_by(|a, b| a.total_cmp(b));
     let pct = |p: f64| v[((v.len() as f64 - 1.0) * p).round() as usize];
     let mean = v.iter().sum::<f64>() / v.len() as f64;
-    println!(
+    outln!(
         "{name:<28} n={:<6} mean {:>9.3} {unit}  p50 {:>9.3} {unit}  p99 {:>9.3} {unit}  max {:>9.3} {unit}",
         v.len(),
         mean * unit_scale,
         pct(0.5) * unit_scale,
         pct(0.99) * unit_scale,
         v[v.len() - 1] * unit_scale
-    );
+    )?;
+    Ok(())
 }
 
 impl BenchCmd {
     /// Run the command.
     pub fn run(self) -> Result<()> {
         anyhow::ensure!(
-            self.steps > 0 && self.observations > 0,
-            "--steps and --observations must be positive"
+            (1..=1_000_000).contains(&self.steps) && (1..=10_000).contains(&self.observations),
+            "--steps {} / --observations {}: must be within 1 … 1,000,000 and 1 … 10,000",
+            self.steps,
+            self.observations
         );
         let cfg = super::load_config(&self.scene)?;
         let mut twin = Twin::new(&cfg)?;
-        println!(
+        outln!(
             "scene: default Sawyer + {:?} part '{}'; timestep {} s; camera {}x{}",
             twin.object().name,
             cfg.task.part,
             twin.timestep_s(),
             cfg.camera.width_px,
             cfg.camera.height_px
-        );
+        )?;
         // Physics: hold the neutral pose in position mode, gripper open.
         let q = twin.arm_qpos();
         twin.set_command(&JointCommand::hold(q, 0.02))?;
@@ -65,13 +69,13 @@ impl BenchCmd {
             twin.step()?;
             step_times.push(t.elapsed().as_secs_f64());
         }
-        stats("physics step", 1e6, "us", step_times.clone());
+        stats("physics step", 1e6, "us", step_times.clone())?;
         let total: f64 = step_times.iter().sum();
-        println!(
+        outln!(
             "{:<28} {:.1}x real time",
             "physics speed",
             self.steps as f64 * twin.timestep_s() / total
-        );
+        )?;
 
         let rays = CameraRays::new(&cfg.camera);
         let (mut render, mut back, mut sample, mut label, mut total) =
@@ -88,11 +92,11 @@ impl BenchCmd {
             label.push(obs.timings.label_s);
             last = Some(obs);
         }
-        stats("observe: ray-cast render", 1e3, "ms", render);
-        stats("observe: back-projection", 1e3, "ms", back);
-        stats("observe: FPS downsampling", 1e3, "ms", sample);
-        stats("observe: labels", 1e3, "ms", label);
-        stats("observe: total", 1e3, "ms", total);
+        stats("observe: ray-cast render", 1e3, "ms", render)?;
+        stats("observe: back-projection", 1e3, "ms", back)?;
+        stats("observe: FPS downsampling", 1e3, "ms", sample)?;
+        stats("observe: labels", 1e3, "ms", label)?;
+        stats("observe: total", 1e3, "ms", total)?;
         let obs = last.expect("at least one observation");
         let mut lt = Vec::new();
         for _ in 0..200 {
@@ -106,13 +110,13 @@ impl BenchCmd {
             1e6,
             "us",
             lt,
-        );
-        println!(
+        )?;
+        outln!(
             "points: {} sampled from {} candidates; {} on the target part",
             obs.points.len(),
             obs.candidates,
             obs.mask.iter().filter(|m| **m).count()
-        );
+        )?;
 
         // Closed loop: one FlowBot++ episode; tick time without physics, and the episode's wall
         // time against pure physics stepping of the same simulated time.
@@ -128,7 +132,7 @@ impl BenchCmd {
             1e-3,
             "us",
             r.tick_ns.iter().map(|n| *n as f64).collect(),
-        );
+        )?;
         // Baseline 1: the same commands replayed into a fresh twin (same contacts, same
         // simulated time; no controller, perception or metrics).
         let replay = flowbot_twin::episode::replay_commands(
@@ -146,11 +150,15 @@ impl BenchCmd {
         phys.step_n(steps)?;
         let hold = t.elapsed().as_secs_f64();
         let m = &r.metrics;
-        println!(
+        outln!(
             "{:<28} {:.3} s wall for {:.2} s simulated ({} replans, success {})",
-            "episode (flowbot_pp)", m.wall_time_s, m.sim_time_s, m.replans, m.success
-        );
-        println!(
+            "episode (flowbot_pp)",
+            m.wall_time_s,
+            m.sim_time_s,
+            m.replans,
+            m.success
+        )?;
+        outln!(
             "{:<28} set-up {:.3} s, physics {:.3} s, observation {:.3} s, planning {:.3} s, ticks and metrics {:.3} s",
             "  of which",
             m.setup_wall_s,
@@ -158,19 +166,19 @@ impl BenchCmd {
             m.observe_wall_s,
             m.plan_wall_s,
             m.wall_time_s - m.setup_wall_s - m.physics_wall_s - m.observe_wall_s - m.plan_wall_s
-        );
-        println!(
+        )?;
+        outln!(
             "{:<28} {:.3} s; ratio {:.2}",
             "  replayed commands only",
             replay,
             m.wall_time_s / replay
-        );
-        println!(
+        )?;
+        outln!(
             "{:<28} {:.3} s; ratio {:.2}",
             "  holding still, no contact",
             hold,
             m.wall_time_s / hold
-        );
+        )?;
         Ok(())
     }
 }

@@ -2,6 +2,7 @@
 
 use anyhow::Result;
 use clap::Args;
+use flowbot_tools::out;
 use flowbot_twin::SceneConfig;
 
 /// Print the embedded default configuration.
@@ -11,7 +12,7 @@ pub struct ConfigCmd {}
 impl ConfigCmd {
     /// Run the command.
     pub fn run(self) -> Result<()> {
-        print!("{}", SceneConfig::default().to_toml());
+        out!("{}", SceneConfig::default().to_toml())?;
         Ok(())
     }
 }

@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use clap::Args;
+use flowbot_tools::outln;
 use flowbot_twin::dataset::{DatasetSplit, GeneratorSettings, generate};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -19,10 +20,11 @@ pub struct DatasetCmd {
     /// Output folder.
     #[arg(long, short)]
     out: PathBuf,
-    /// Samples attempted per instance.
+    /// Samples attempted per instance (1 … 10,000).
     #[arg(long, default_value_t = 100)]
     samples_per_instance: usize,
-    /// Points per sample (farthest point sampling; fewer visible points are padded).
+    /// Points per sample (farthest point sampling; fewer visible points are padded; 64 …
+    /// 16,384).
     #[arg(long, default_value_t = 1200)]
     points: usize,
     /// Seed of every random choice (openings, camera poses).
@@ -34,10 +36,10 @@ pub struct DatasetCmd {
     /// At most this many instances per split, taken round-robin over its categories (quick runs).
     #[arg(long, value_name = "N")]
     limit_instances: Option<usize>,
-    /// Worker threads, one compiled scene each (0: one per core).
+    /// Worker threads, one compiled scene each (0: one per core; at most 256).
     #[arg(long, default_value_t = 0)]
     threads: usize,
-    /// Skip samples whose target part shows fewer points than this.
+    /// Skip samples whose target part shows fewer points than this (at most --points).
     #[arg(long, default_value_t = 20)]
     min_part_points: usize,
     /// Probability that a sample is observed with the arm holding the target part's handle (as
@@ -56,7 +58,46 @@ pub struct DatasetCmd {
     variants: Vec<String>,
 }
 
+/// Bounds of the dataset options: (lowest, highest).
+const POINTS: (usize, usize) = (64, 16_384);
+const SAMPLES_PER_INSTANCE: (usize, usize) = (1, 10_000);
+const MAX_THREADS: usize = 256;
+const MAX_VARIANT_INSTANCES: usize = 1_000;
+
 impl DatasetCmd {
+    /// Check every option before any work starts, naming the option and its bounds.
+    fn validate(&self) -> Result<()> {
+        let within = |flag: &str, v: usize, (lo, hi): (usize, usize)| -> Result<()> {
+            anyhow::ensure!(
+                (lo..=hi).contains(&v),
+                "{flag} {v}: must be within {lo} … {hi}"
+            );
+            Ok(())
+        };
+        within("--points", self.points, POINTS)?;
+        within(
+            "--samples-per-instance",
+            self.samples_per_instance,
+            SAMPLES_PER_INSTANCE,
+        )?;
+        within("--threads", self.threads, (0, MAX_THREADS))?;
+        within(
+            "--variant-instances",
+            self.variant_instances,
+            (0, MAX_VARIANT_INSTANCES),
+        )?;
+        within("--min-part-points", self.min_part_points, (0, self.points))?;
+        if let Some(n) = self.limit_instances {
+            within("--limit-instances", n, (1, usize::MAX))?;
+        }
+        anyhow::ensure!(
+            (0.0..=1.0).contains(&self.hold_probability),
+            "--hold-probability {}: must be a probability within 0 … 1",
+            self.hold_probability
+        );
+        Ok(())
+    }
+
     /// Run the command.
     pub fn run(self) -> Result<()> {
         let mut splits = Vec::new();
@@ -67,6 +108,7 @@ impl DatasetCmd {
                 splits.push(split);
             }
         }
+        self.validate()?;
         let settings = GeneratorSettings {
             samples_per_instance: self.samples_per_instance,
             num_points: self.points,
@@ -96,7 +138,7 @@ impl DatasetCmd {
             .with_context(|| format!("generating the dataset in {}", self.out.display()))?;
         bar.finish();
 
-        println!(
+        outln!(
             "{:<6} {:<18} {:>9} {:>8} {:>13} {:>7} {:>6} {:>12}",
             "split",
             "category",
@@ -106,11 +148,11 @@ impl DatasetCmd {
             "failed",
             "held",
             "hold failed"
-        );
+        )?;
         let mut per_split =
             std::collections::BTreeMap::<DatasetSplit, (usize, usize, usize)>::new();
         for ((split, category), (n, s)) in report.by_category() {
-            println!(
+            outln!(
                 "{:<6} {:<18} {:>9} {:>8} {:>13} {:>7} {:>6} {:>12}",
                 split.name(),
                 category,
@@ -120,21 +162,21 @@ impl DatasetCmd {
                 s.failed,
                 s.held,
                 s.hold_failed
-            );
+            )?;
             let e = per_split.entry(split).or_default();
             e.0 += s.samples;
             e.1 += s.skipped_few_points;
             e.2 += s.failed;
         }
         for (split, (samples, skipped, failed)) in &per_split {
-            println!(
+            outln!(
                 "{}: {samples} samples ({skipped} skipped for too few part points, {failed} failed)",
                 split.name()
-            );
+            )?;
         }
         let resumed = report.instances.iter().filter(|o| o.resumed).count();
         let (fresh, work_s) = report.fresh_samples();
-        println!(
+        outln!(
             "{} instances ({resumed} kept from an earlier run), {fresh} samples generated in {:.1} s wall ({:.1} samples/s; {:.1} s of worker time), {:.1} MB on disk in {}",
             report.instances.len(),
             report.wall_s,
@@ -142,7 +184,17 @@ impl DatasetCmd {
             work_s,
             report.bytes_on_disk as f64 / 1e6,
             self.out.display()
-        );
+        )?;
+        for split in &settings.splits {
+            let samples = per_split.get(split).map_or(0, |e| e.0);
+            if samples == 0 {
+                bail!(
+                    "split {} holds 0 samples (every sample was skipped or failed; check \
+                     --min-part-points and --limit-instances)",
+                    split.name()
+                );
+            }
+        }
         let failures: Vec<_> = report.failures().collect();
         if !failures.is_empty() {
             for f in &failures {

@@ -7,7 +7,15 @@ use anyhow::{Context, Result};
 use clap::Args;
 use flowbot_controller::runtime::{ControllerConfig, Policy};
 use flowbot_flowprojnet::{FlowProjNetPerception, SharedFlowProjNet};
+use flowbot_tools::settings_digest::short_hash;
 use flowbot_twin::episode::EpisodeConfig;
+
+/// The longest perception latency an episode takes [s].
+const MAX_LATENCY_S: f64 = 10.0;
+/// The largest noisy-oracle angular noise [deg].
+const MAX_NOISE_DEG: f64 = 180.0;
+/// The largest view roll either way [deg].
+const MAX_VIEW_ROLL_DEG: f32 = 180.0;
 
 /// Parse a policy name.
 pub fn parse_policy(s: &str) -> Result<Policy, String> {
@@ -92,8 +100,37 @@ pub struct EpisodeArgs {
 }
 
 impl EpisodeArgs {
+    /// What the learned perception is made of, for the settings digest: the SHA-256 of the
+    /// weights (the shipped ones, or `--weights`), of each ensemble member, and the view rolls.
+    pub fn weights_settings(&self) -> Result<serde_json::Value> {
+        let hash_file = |f: &PathBuf| -> Result<String> {
+            let bytes = std::fs::read(f).with_context(|| format!("reading {}", f.display()))?;
+            Ok(short_hash(&bytes))
+        };
+        let main = match &self.weights {
+            Some(f) => hash_file(f)?,
+            None => short_hash(flowbot_flowprojnet::weights::EMBEDDED),
+        };
+        let members = self
+            .ensemble_weights
+            .iter()
+            .map(hash_file)
+            .collect::<Result<Vec<_>>>()?;
+        Ok(serde_json::json!({
+            "weights": main,
+            "ensemble_weights": members,
+            "view_rolls_deg": self.view_rolls_deg,
+        }))
+    }
+
     /// The learned perception: `--weights`, or the shipped weights.
     pub fn learned(&self) -> Result<SharedFlowProjNet> {
+        for d in &self.view_rolls_deg {
+            anyhow::ensure!(
+                d.is_finite() && d.abs() <= MAX_VIEW_ROLL_DEG,
+                "--view-rolls-deg {d}: each roll must be within -{MAX_VIEW_ROLL_DEG} … {MAX_VIEW_ROLL_DEG}°"
+            );
+        }
         let mut p = match &self.weights {
             Some(f) => FlowProjNetPerception::load(f)?,
             None => FlowProjNetPerception::embedded()?,
@@ -134,13 +171,13 @@ impl EpisodeArgs {
     /// The episode configuration for `seed`.
     pub fn episode(&self, seed: u64, keep_trace: bool) -> Result<EpisodeConfig> {
         anyhow::ensure!(
-            self.latency_s.is_finite() && self.latency_s >= 0.0,
-            "--latency-s {}: must be ≥ 0",
+            self.latency_s.is_finite() && (0.0..=MAX_LATENCY_S).contains(&self.latency_s),
+            "--latency-s {}: must be a finite time within 0 … {MAX_LATENCY_S} s",
             self.latency_s
         );
         anyhow::ensure!(
-            self.noise_deg.is_finite() && self.noise_deg >= 0.0,
-            "--noise-deg {}: must be ≥ 0",
+            self.noise_deg.is_finite() && (0.0..=MAX_NOISE_DEG).contains(&self.noise_deg),
+            "--noise-deg {}: must be a finite angle within 0 … {MAX_NOISE_DEG}°",
             self.noise_deg
         );
         anyhow::ensure!(

@@ -1,13 +1,15 @@
 //! `flowbot eval`: parts × policies × seeds, in parallel, resumable.
 
 use std::collections::{BTreeMap, HashSet};
-use std::io::{BufRead, Write};
-use std::path::PathBuf;
-use std::sync::Mutex;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Args;
 use flowbot_controller::runtime::Policy;
+use flowbot_tools::outln;
+use flowbot_tools::output::{prepare_folder, remove_stale, write_atomic};
+use flowbot_tools::results_log::ResultsLog;
+use flowbot_tools::settings_digest::Settings;
 use flowbot_twin::episode::run_episode_with;
 use flowbot_twin::variation::varied_scene;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -19,8 +21,10 @@ use crate::SceneArgs;
 
 /// Evaluate policies over seeded scene variations.
 ///
-/// Every finished episode is appended to OUT/results.jsonl at once, so an interrupted run
-/// continues where it stopped (episodes already there are skipped). At the end it writes
+/// Every finished episode is appended to OUT/results.jsonl at once, with the digest of the
+/// settings that made it, so an interrupted run continues where it stopped (episodes already
+/// there with the same settings are skipped; rows made with other settings are refused unless
+/// --fresh). It exits non-zero when any requested episode did not run. At the end it writes
 /// results.csv, summary.json and table.md (normalized distance and success rate per policy and
 /// part, the layout of the paper's tables).
 #[derive(Debug, Args)]
@@ -39,13 +43,14 @@ pub struct EvalCmd {
     /// twin's ground truth, with the noise options).
     #[arg(long, value_delimiter = ',', default_value = "learned", value_parser = parse_perception)]
     perceptions: Vec<PerceptionChoice>,
-    /// Number of seeds (1 … N).
+    /// Number of seeds (1 … N, N ≤ 10,000).
     #[arg(long, default_value_t = 10)]
     seeds: u64,
     /// Output folder.
     #[arg(long, short, default_value = "out/eval")]
     out: PathBuf,
-    /// Start from scratch instead of resuming.
+    /// Start from scratch instead of resuming (removes OUT's results, also those made with
+    /// other settings).
     #[arg(long)]
     fresh: bool,
     /// Benchmark instances instead of cabinet parts: every instance of this split
@@ -106,6 +111,34 @@ struct Row {
     /// oracle rows).
     #[serde(default = "oracle_name")]
     perception: String,
+    /// Digest of the settings that made this row ([`Settings::digest`]; rows written before
+    /// the digest existed: none, and they are never reused).
+    #[serde(default)]
+    settings: Option<String>,
+}
+
+/// The most seeds one evaluation takes.
+const MAX_SEEDS: u64 = 10_000;
+
+/// The settings file beside the results: digest → the settings it was made from.
+const SETTINGS_FILE: &str = "settings.json";
+
+/// `items` with repeats removed (the first of each kept, in order); the repeats are named on
+/// standard error.
+fn deduplicated<T: PartialEq + Clone>(
+    items: &[T],
+    flag: &str,
+    name: impl Fn(&T) -> String,
+) -> Vec<T> {
+    let mut out: Vec<T> = Vec::new();
+    for i in items {
+        if out.contains(i) {
+            eprintln!("{flag}: '{}' given more than once; it runs once", name(i));
+        } else {
+            out.push(i.clone());
+        }
+    }
+    out
 }
 
 fn oracle_name() -> String {
@@ -176,38 +209,102 @@ impl EvalCmd {
         Ok(ids.into_iter().map(Unit::Instance).collect())
     }
 
-    /// Run the command.
-    pub fn run(self) -> Result<()> {
-        anyhow::ensure!(self.seeds > 0, "--seeds must be at least 1");
-        let base = super::load_config(&self.scene)?;
-        std::fs::create_dir_all(&self.out)
-            .with_context(|| format!("creating {}", self.out.display()))?;
-        let jsonl = self.out.join("results.jsonl");
-        if self.fresh {
-            let _ = std::fs::remove_file(&jsonl);
+    /// The settings that decide the results of `policy`'s episodes (see [`Settings`]).
+    fn settings(
+        &self,
+        base: &flowbot_twin::SceneConfig,
+        policy: Policy,
+        weights: &serde_json::Value,
+    ) -> Result<Settings> {
+        // The part comes from --parts (or the instance), not from the base scene.
+        let mut scene = base.clone();
+        scene.task.part.clear();
+        let ctrl = self.episode.controller(policy)?;
+        let episode = self.episode.episode(0, false)?;
+        Ok(Settings::default()
+            .with("scene", serde_json::to_value(&scene)?)
+            .with("controller", serde_json::to_value(&ctrl)?)
+            .with("episode", serde_json::to_value(&episode)?)
+            .with("perception", weights.clone()))
+    }
+
+    /// Check everything an episode needs before the first one starts: options, controller
+    /// configurations, the parts of the scene (each compiled once) and the instances.
+    fn check_before_start(&self, base: &flowbot_twin::SceneConfig, units: &[Unit]) -> Result<()> {
+        self.episode.episode(1, false)?;
+        for policy in &self.policies {
+            self.episode.controller(*policy)?;
         }
-        let mut done: Vec<Row> = Vec::new();
-        if let Ok(f) = std::fs::File::open(&jsonl) {
-            for (n, line) in std::io::BufReader::new(f).lines().enumerate() {
-                let line = line?;
-                if line.trim().is_empty() {
-                    continue;
+        for unit in units {
+            match unit {
+                Unit::Part(part) => {
+                    let mut scene = varied_scene(base, 1);
+                    scene.task.part = part.clone();
+                    flowbot_twin::Twin::new(&scene).with_context(|| format!("--parts {part}"))?;
                 }
-                match serde_json::from_str::<Row>(&line) {
-                    Ok(r) => done.push(r),
-                    Err(e) => eprintln!(
-                        "{}:{}: skipping an unreadable line ({e})",
-                        jsonl.display(),
-                        n + 1
-                    ),
+                Unit::Instance(id) => {
+                    flowbot_twin::SceneConfig::for_instance(id)?;
                 }
             }
         }
+        Ok(())
+    }
+
+    /// Run the command.
+    pub fn run(mut self) -> Result<()> {
+        anyhow::ensure!(
+            (1..=MAX_SEEDS).contains(&self.seeds),
+            "--seeds {}: must be within 1 … {MAX_SEEDS}",
+            self.seeds
+        );
+        self.parts = deduplicated(&self.parts, "--parts", |p| p.clone());
+        self.policies = deduplicated(&self.policies, "--policies", |p| p.name().into());
+        self.perceptions = deduplicated(&self.perceptions, "--perceptions", |p| p.name().into());
+        let base = super::load_config(&self.scene)?;
+        let units = self.units()?;
+        // Everything is checked before any work starts (and before the output is touched).
+        self.check_before_start(&base, &units)?;
+        let learned = if self.perceptions.contains(&PerceptionChoice::Learned) {
+            Some(self.episode.learned()?)
+        } else {
+            None
+        };
+        let weights = self.episode.weights_settings()?;
+        let mut settings: BTreeMap<String, Settings> = BTreeMap::new();
+        let mut digest_of: BTreeMap<String, String> = BTreeMap::new();
+        for policy in Policy::ALL {
+            let s = self.settings(&base, policy, &weights)?;
+            digest_of.insert(policy.name().to_string(), s.digest());
+            if self.policies.contains(&policy) {
+                settings.insert(s.digest(), s);
+            }
+        }
+        prepare_folder(&self.out)?;
+        let jsonl = self.out.join("results.jsonl");
+        let settings_path = self.out.join(SETTINGS_FILE);
+        if self.fresh {
+            for f in [
+                "results.jsonl",
+                "results.csv",
+                "summary.json",
+                "table.md",
+                SETTINGS_FILE,
+            ] {
+                remove_stale(&self.out.join(f))?;
+            }
+        }
+        let (log, mut done, note) = ResultsLog::open::<Row>(&jsonl)?;
+        if let Some(note) = note {
+            eprintln!("{note}");
+        }
+        check_same_settings(&done, &digest_of, &settings, &settings_path, &jsonl)?;
+        let mut recorded: BTreeMap<String, Settings> = read_settings(&settings_path)?;
+        recorded.extend(settings.clone());
+        write_atomic(&settings_path, &serde_json::to_vec_pretty(&recorded)?)?;
         let have: HashSet<(Unit, String, u64)> = done
             .iter()
             .map(|r| (r.unit(), r.method(), r.seed))
             .collect();
-        let units = self.units()?;
         let benchmark = matches!(units.first(), Some(Unit::Instance(_)));
         // A benchmark instance is its own variation: one episode per instance and policy.
         let seeds: Vec<u64> = if benchmark {
@@ -228,35 +325,18 @@ impl EvalCmd {
                 }
             }
         }
-        // The network is loaded once and shared by the evaluation threads.
-        let learned = if self.perceptions.contains(&PerceptionChoice::Learned) {
-            Some(self.episode.learned()?)
-        } else {
-            None
-        };
-        // Check the configuration once before starting the pool.
-        for policy in &self.policies {
-            self.episode.controller(*policy)?;
-        }
-        println!(
+        outln!(
             "{} episodes to run ({} already in {})",
             jobs.len(),
             done.len(),
             jsonl.display()
-        );
+        )?;
         let bar = ProgressBar::new(jobs.len() as u64);
         bar.set_style(
             ProgressStyle::with_template(
                 "{bar:40} {pos}/{len} episodes, {elapsed} elapsed, eta {eta} {msg}",
             )
             .expect("template"),
-        );
-        let sink = Mutex::new(
-            std::fs::OpenOptions::new()
-                .create(true)
-                .append(true)
-                .open(&jsonl)
-                .with_context(|| format!("opening {}", jsonl.display()))?,
         );
         let new_rows: Vec<Result<Row>> = jobs
             .par_iter()
@@ -317,20 +397,22 @@ impl EvalCmd {
                     category: entry.as_ref().map(|e| e.category.name().to_string()),
                     split: entry.as_ref().map(|e| e.split.name().to_string()),
                     perception: perception.name().to_string(),
+                    settings: digest_of.get(policy.name()).cloned(),
                 };
-                let line = serde_json::to_string(&row)?;
-                let mut f = sink.lock().expect("sink lock");
-                writeln!(f, "{line}")?;
-                f.flush()?;
+                log.append(&row)?;
                 bar.inc(1);
                 Ok(row)
             })
             .collect();
         bar.finish();
+        let mut failed = Vec::new();
         for r in new_rows {
             match r {
                 Ok(row) => done.push(row),
-                Err(e) => eprintln!("episode failed to run: {e:#}"),
+                Err(e) => {
+                    eprintln!("episode failed to run: {e:#}");
+                    failed.push(format!("{e:#}"));
+                }
             }
         }
         // Report on the requested units only (the JSONL may hold others from earlier runs).
@@ -365,7 +447,7 @@ impl EvalCmd {
                 r.perception
             );
         }
-        std::fs::write(self.out.join("results.csv"), csv)?;
+        write_atomic(&self.out.join("results.csv"), csv.as_bytes())?;
         // Aggregates per (group, policy, column): the group is the split in benchmark mode.
         let mut agg: BTreeMap<(String, String, String), Agg> = BTreeMap::new();
         for r in &done {
@@ -465,20 +547,81 @@ impl EvalCmd {
             "{} episodes; limit violations over all episodes: {violations}.\n",
             done.len()
         );
-        std::fs::write(self.out.join("table.md"), &md)?;
+        write_atomic(&self.out.join("table.md"), md.as_bytes())?;
         let summary: Vec<_> = agg
             .iter()
             .map(|((g, p, col), a)| serde_json::json!({"split": g, "method": p, "part_or_category": col, "episodes": a.0, "mean_normalized_distance": a.1 / a.0 as f64, "success_rate": a.2 as f64 / a.0 as f64, "limit_violations": a.3, "mean_wall_time_s": a.4 / a.0 as f64}))
             .collect();
-        std::fs::write(
-            self.out.join("summary.json"),
-            serde_json::to_string_pretty(&summary)?,
+        write_atomic(
+            &self.out.join("summary.json"),
+            &serde_json::to_vec_pretty(&summary)?,
         )?;
-        println!("{md}");
-        println!(
-            "wrote {}/{{results.jsonl, results.csv, summary.json, table.md}}",
+        outln!("{md}")?;
+        outln!(
+            "wrote {}/{{results.jsonl, results.csv, summary.json, table.md, {SETTINGS_FILE}}}",
             self.out.display()
-        );
+        )?;
+        if !failed.is_empty() {
+            anyhow::bail!(
+                "{} of {} requested episodes did not run (their rows are missing from the tables; \
+                 a rerun retries them); the first: {}",
+                failed.len(),
+                jobs.len(),
+                failed[0]
+            );
+        }
         Ok(())
     }
+}
+
+/// The settings recorded in OUT/settings.json (none when it is not there).
+fn read_settings(path: &Path) -> Result<BTreeMap<String, Settings>> {
+    match std::fs::read(path) {
+        Ok(bytes) => serde_json::from_slice(&bytes)
+            .with_context(|| format!("{}: not a settings record", path.display())),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(BTreeMap::new()),
+        Err(e) => Err(e).with_context(|| format!("reading {}", path.display())),
+    }
+}
+
+/// Refuse to resume from rows made with other settings than those asked for now, naming
+/// what differs (from OUT/settings.json, when the old settings are recorded there).
+fn check_same_settings(
+    done: &[Row],
+    digest_of: &BTreeMap<String, String>,
+    now: &BTreeMap<String, Settings>,
+    settings_path: &Path,
+    jsonl: &Path,
+) -> Result<()> {
+    let stale: Vec<&Row> = done
+        .iter()
+        .filter(|r| r.settings.is_none() || r.settings.as_ref() != digest_of.get(&r.policy))
+        .collect();
+    let Some(first) = stale.first() else {
+        return Ok(());
+    };
+    let recorded = read_settings(settings_path).unwrap_or_default();
+    let differs = match (
+        first.settings.as_ref().and_then(|d| recorded.get(d)),
+        digest_of
+            .get(&first.policy)
+            .and_then(|d| now.get(d))
+            .or_else(|| now.values().next()),
+    ) {
+        (Some(old), Some(new)) => format!("differs in: {}", old.differences(new).join(", ")),
+        _ => match &first.settings {
+            Some(d) => format!(
+                "made with settings {d}, not recorded in {}",
+                settings_path.display()
+            ),
+            None => "made before settings were recorded".to_string(),
+        },
+    };
+    anyhow::bail!(
+        "{}: {} of its {} rows were made with other settings than these ({differs}); resuming \
+         would mix two experiments: rerun with --fresh to start over, or choose another --out",
+        jsonl.display(),
+        stale.len(),
+        done.len()
+    )
 }

@@ -17,9 +17,14 @@ use flowbot_flowprojnet::model_ensemble::mean_prediction;
 use flowbot_flowprojnet::plain::PlainFlowProjNet;
 use flowbot_flowprojnet::view_ensemble::{predict_view_ensemble, validate_rolls};
 use flowbot_flowprojnet::weights;
+use flowbot_tools::outln;
+use flowbot_tools::output::{prepare_folder, write_atomic};
 use rayon::prelude::*;
 
 use crate::training::data;
+
+/// The most clouds in one forward pass of `metrics`.
+const MAX_BATCH: usize = 1024;
 
 /// Evaluate FlowProjNet weights on a split.
 #[derive(Debug, Args)]
@@ -83,6 +88,11 @@ impl MetricsCmd {
         {
             anyhow::bail!("option --max-joint-fraction: {f} is not within [0, 1]");
         }
+        anyhow::ensure!(
+            (1..=MAX_BATCH).contains(&self.batch),
+            "--batch {}: must be within 1 … {MAX_BATCH} clouds",
+            self.batch
+        );
         let device = Device::flex();
         let (burn_model, cfg) = weights::load(&self.weights, &device)?;
         let model = PlainFlowProjNet::from_model(&burn_model, &cfg)
@@ -206,14 +216,14 @@ impl MetricsCmd {
             )?;
         }
         let table = markdown_table(&rows);
-        println!("{table}");
+        outln!("{table}")?;
         let out = self.out.clone().unwrap_or_else(|| {
             self.weights
                 .parent()
                 .map(|p| p.to_path_buf())
                 .unwrap_or_default()
         });
-        std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+        prepare_folder(&out)?;
         let json = serde_json::json!({
             "split": self.split,
             "data": self.data.display().to_string(),
@@ -230,10 +240,9 @@ impl MetricsCmd {
             Some(_) => format!("metrics_{}_closed", self.split),
         };
         let jp = out.join(format!("{stem}.json"));
-        std::fs::write(&jp, serde_json::to_vec_pretty(&json)?)
-            .with_context(|| format!("writing {}", jp.display()))?;
+        write_atomic(&jp, &serde_json::to_vec_pretty(&json)?)?;
         let mp = out.join(format!("{stem}.md"));
-        std::fs::write(&mp, &table).with_context(|| format!("writing {}", mp.display()))?;
+        write_atomic(&mp, table.as_bytes())?;
         eprintln!("wrote {} and {}", jp.display(), mp.display());
         Ok(())
     }
@@ -273,5 +282,5 @@ fn write_samples_csv(
             m.projection_ratio,
         ));
     }
-    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+    Ok(write_atomic(path, text.as_bytes())?)
 }

@@ -5,6 +5,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use flowbot_objects::benchmark::{Category, Split, ids_in, instance, manifest, split_of};
+use flowbot_tools::output::write_atomic;
+use flowbot_tools::{out, outln};
 use flowbot_twin::output::write_depth_preview_png;
 use flowbot_twin::{SceneConfig, Twin};
 use serde_json::json;
@@ -108,13 +110,13 @@ impl ObjectsCmd {
                 let (s, c) = parse_filters(&split, &category)?;
                 if ids {
                     for id in ids_in(s, c) {
-                        println!("{id}");
+                        outln!("{id}")?;
                     }
                 } else {
                     for cat in Category::ALL.iter().filter(|k| c.is_none_or(|c| c == **k)) {
                         let n = ids_in(s, Some(*cat)).len();
                         if n > 0 {
-                            println!(
+                            outln!(
                                 "{:<18} {:<9} {n:>3} instances ({}-0000 …)",
                                 cat.name(),
                                 if cat.is_training() {
@@ -123,10 +125,10 @@ impl ObjectsCmd {
                                     "held out"
                                 },
                                 cat.name()
-                            );
+                            )?;
                         }
                     }
-                    println!("{} instances", ids_in(s, c).len());
+                    outln!("{} instances", ids_in(s, c).len())?;
                 }
                 Ok(())
             }
@@ -135,11 +137,14 @@ impl ObjectsCmd {
                 std::fs::create_dir_all(&out)
                     .with_context(|| format!("creating {}", out.display()))?;
                 let object_xml = out.join(format!("{id}.xml"));
-                std::fs::write(&object_xml, inst.model.to_mjcf())?;
+                write_atomic(&object_xml, inst.model.to_mjcf().as_bytes())?;
                 let mut cfg = SceneConfig::for_instance(&id)?;
                 cfg.observation.crop_to_object = false;
                 let mut twin = Twin::new(&cfg)?;
-                std::fs::write(out.join(format!("{id}_scene.xml")), twin.scene_xml())?;
+                write_atomic(
+                    &out.join(format!("{id}_scene.xml")),
+                    twin.scene_xml().as_bytes(),
+                )?;
                 let closed = twin.observe()?;
                 write_depth_preview_png(&out.join(format!("{id}.png")), &closed.depth)?;
                 twin.set_part_opening(twin.target_part(), 0.5)?;
@@ -155,22 +160,22 @@ impl ObjectsCmd {
                     "points_on_target_part": masked,
                     "points": closed.points.len(),
                 });
-                std::fs::write(
-                    out.join(format!("{id}.json")),
-                    serde_json::to_string_pretty(&summary)?,
+                write_atomic(
+                    &out.join(format!("{id}.json")),
+                    &serde_json::to_vec_pretty(&summary)?,
                 )?;
-                println!("{}", serde_json::to_string_pretty(&summary)?);
-                println!(
+                outln!("{}", serde_json::to_string_pretty(&summary)?)?;
+                outln!(
                     "wrote {}/{{{id}.xml, {id}_scene.xml, {id}.png, {id}_half_open.png, {id}.json}}",
                     out.display()
-                );
+                )?;
                 Ok(())
             }
             ObjectsSub::Manifest { out } => {
                 std::fs::create_dir_all(&out)
                     .with_context(|| format!("creating {}", out.display()))?;
                 let m = manifest();
-                std::fs::write(out.join("manifest.json"), serde_json::to_string_pretty(&m)?)?;
+                write_atomic(&out.join("manifest.json"), &serde_json::to_vec_pretty(&m)?)?;
                 let mut csv = String::from(
                     "id,category,split,seed,part,joint,joint_type,closed,open,motion,handle_height_m\n",
                 );
@@ -190,13 +195,13 @@ impl ObjectsCmd {
                         e.handle_height_m
                     );
                 }
-                std::fs::write(out.join("manifest.csv"), csv)?;
-                print!("{}", counts_table());
-                println!(
+                write_atomic(&out.join("manifest.csv"), csv.as_bytes())?;
+                out!("{}", counts_table())?;
+                outln!(
                     "{} instances; wrote {}/{{manifest.json, manifest.csv}}",
                     m.len(),
                     out.display()
-                );
+                )?;
                 Ok(())
             }
         }

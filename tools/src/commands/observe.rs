@@ -3,8 +3,10 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
+use flowbot_tools::outln;
+use flowbot_tools::output::{check_folder, prepare_folder, write_atomic};
 use flowbot_twin::output::{
     write_depth_png16, write_depth_preview_png, write_ply, write_segmentation_png,
 };
@@ -58,6 +60,7 @@ impl ObserveCmd {
         // The images are the product here: cast every pixel.
         cfg.observation.crop_to_object = false;
         cfg.validate()?;
+        check_folder(&self.out)?;
         let mut twin = Twin::new(&cfg)?;
         if let Some(f) = self.opening {
             anyhow::ensure!(
@@ -67,8 +70,7 @@ impl ObserveCmd {
             twin.set_part_opening(twin.target_part(), f)?;
         }
         let obs = twin.observe()?;
-        std::fs::create_dir_all(&self.out)
-            .with_context(|| format!("creating {}", self.out.display()))?;
+        prepare_folder(&self.out)?;
         let file = |n: &str| self.out.join(n);
         let mut segment_names = vec![
             "background".to_string(),
@@ -80,7 +82,7 @@ impl ObserveCmd {
         write_depth_preview_png(&file("depth_preview.png"), &obs.depth)?;
         write_segmentation_png(&file("segmentation.png"), &obs.depth)?;
         write_ply(&file("cloud.ply"), &obs, &segment_names)?;
-        std::fs::write(file("scene.xml"), twin.scene_xml()).context("writing scene.xml")?;
+        write_atomic(&file("scene.xml"), twin.scene_xml().as_bytes())?;
 
         let mut pixel_counts: BTreeMap<String, usize> = BTreeMap::new();
         for s in &obs.depth.segment {
@@ -132,12 +134,30 @@ impl ObserveCmd {
             "files": ["depth.png", "depth_preview.png", "segmentation.png", "cloud.ply", "scene.xml", "summary.json"],
         });
         let text = serde_json::to_string_pretty(&summary)?;
-        std::fs::write(file("summary.json"), &text).context("writing summary.json")?;
-        println!("{text}");
-        println!(
+        write_atomic(&file("summary.json"), text.as_bytes())?;
+        outln!("{text}")?;
+        outln!(
             "wrote {}/{{depth.png, depth_preview.png, segmentation.png, cloud.ply, scene.xml, summary.json}}",
             self.out.display()
+        )?;
+        // Segments 0 and 1 are the floor and the robot; the object is 2 and up.
+        let object_points = obs.segments.iter().filter(|s| s.id() >= 2).count();
+        anyhow::ensure!(
+            object_points > 0,
+            "the object is out of the camera's view: 0 of the {} points are on it (camera at \
+             {:?} m looking at {:?} m); check the object's placement and the camera (the \
+             images in {} show what the camera sees)",
+            obs.points.len(),
+            obs.camera_position,
+            cfg.camera.look_at_m,
+            self.out.display()
         );
+        if obs.mask.iter().all(|m| !m) {
+            eprintln!(
+                "warning: the target part '{}' shows no points in this view",
+                target.name
+            );
+        }
         Ok(())
     }
 }

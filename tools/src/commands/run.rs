@@ -3,9 +3,11 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Args;
 use flowbot_controller::runtime::Policy;
+use flowbot_tools::outln;
+use flowbot_tools::output::{AtomicFile, check_folder, prepare_folder, remove_stale, write_atomic};
 use flowbot_twin::episode::run_episode_with;
 use flowbot_twin::variation::varied_scene;
 use serde_json::json;
@@ -49,16 +51,18 @@ impl RunCmd {
             PerceptionChoice::Learned => Some(self.episode.learned()?),
             PerceptionChoice::Oracle => None,
         };
+        // Every input is checked first; then the output folder, before the episode, so that no
+        // work is lost to it (created once the episode has run).
+        check_folder(&self.out)?;
         let p = learned
             .as_mut()
             .map(|m| m as &mut dyn flowbot_controller::perception::Perception);
         let r = run_episode_with(&scene, &ctrl, &ep, p)?;
-        std::fs::create_dir_all(&self.out)
-            .with_context(|| format!("creating {}", self.out.display()))?;
+        prepare_folder(&self.out)?;
+        // Every file is written under a temporary name and renamed, so a kill mid-write never
+        // leaves a mix of two runs; a fault.json of an earlier run is removed.
         let path = self.out.join("trace.csv");
-        let mut w = std::io::BufWriter::new(
-            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?,
-        );
+        let mut w = AtomicFile::create(&path)?;
         let mut header = vec!["time_s".to_string(), "phase".into()];
         for p in ["q", "cmd_q", "cmd_effort"] {
             header.extend((0..7).map(|i| format!("{p}{i}")));
@@ -77,16 +81,15 @@ impl RunCmd {
             );
             writeln!(w, "{}", row.join(","))?;
         }
-        w.flush()?;
-        std::fs::write(
-            self.out.join("replans.json"),
-            serde_json::to_string_pretty(&r.replans)?,
+        w.commit()?;
+        write_atomic(
+            &self.out.join("replans.json"),
+            &serde_json::to_vec_pretty(&r.replans)?,
         )?;
-        if let Some(f) = &r.fault {
-            std::fs::write(
-                self.out.join("fault.json"),
-                serde_json::to_string_pretty(f)?,
-            )?;
+        let fault_path = self.out.join("fault.json");
+        match &r.fault {
+            Some(f) => write_atomic(&fault_path, &serde_json::to_vec_pretty(f)?)?,
+            None => remove_stale(&fault_path)?,
         }
         let summary = json!({
             "policy": self.policy.name(),
@@ -95,12 +98,16 @@ impl RunCmd {
             "seed": self.seed,
             "horizon": ctrl.horizon_steps,
             "metrics": r.metrics,
-            "files": ["trace.csv", "replans.json", "summary.json"],
+            "files": if r.fault.is_some() {
+                &["trace.csv", "replans.json", "summary.json", "fault.json"][..]
+            } else {
+                &["trace.csv", "replans.json", "summary.json"][..]
+            },
         });
         let text = serde_json::to_string_pretty(&summary)?;
-        std::fs::write(self.out.join("summary.json"), &text)?;
-        println!("{text}");
-        println!(
+        write_atomic(&self.out.join("summary.json"), text.as_bytes())?;
+        outln!("{text}")?;
+        outln!(
             "wrote {}/{{trace.csv, replans.json, summary.json{}}}",
             self.out.display(),
             if r.fault.is_some() {
@@ -108,7 +115,7 @@ impl RunCmd {
             } else {
                 ""
             }
-        );
+        )?;
         Ok(())
     }
 }

@@ -4,6 +4,8 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args;
+use flowbot_tools::outln;
+use flowbot_tools::output::write_atomic;
 use flowbot_twin::Twin;
 
 use crate::SceneArgs;
@@ -26,10 +28,9 @@ impl SceneCmd {
         if let Some(dir) = self.out.parent() {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
-        std::fs::write(&self.out, twin.scene_xml())
-            .with_context(|| format!("writing {}", self.out.display()))?;
+        write_atomic(&self.out, twin.scene_xml().as_bytes())?;
         let m = twin.model().ffi();
-        println!(
+        outln!(
             "wrote {} ({} bodies, {} joints, {} geoms, {} actuators; timestep {} s)",
             self.out.display(),
             m.nbody,
@@ -37,9 +38,9 @@ impl SceneCmd {
             m.ngeom,
             m.nu,
             twin.timestep_s()
-        );
+        )?;
         for p in twin.parts() {
-            println!(
+            outln!(
                 "  part {:<8} joint {:<24} {:?} closed {:.4} open {:.4}",
                 p.name,
                 twin.model()
@@ -48,7 +49,7 @@ impl SceneCmd {
                 p.joint_type,
                 p.closed,
                 p.open
-            );
+            )?;
         }
         Ok(())
     }

@@ -7,8 +7,9 @@ use clap::Args;
 use flowbot_flowprojnet::augment::AugmentConfig;
 use flowbot_flowprojnet::config::ModelConfig;
 use flowbot_flowprojnet::loss::PointWeighting;
+use flowbot_tools::outln;
 
-use crate::training::{TrainOptions, run};
+use crate::training::{RECORD_FILE, TrainOptions, WEIGHTS_FILE, run};
 
 /// Train FlowProjNet.
 #[derive(Debug, Args)]
@@ -35,9 +36,14 @@ pub struct TrainCmd {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Continue from OUT/checkpoint/ (model, Adam state, loop position).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "force")]
     resume: bool,
-    /// Wall-time budget [min]: stop cleanly, checkpoint and write the final weights.
+    /// Start afresh in an OUT that holds an earlier run (weights, record or checkpoint),
+    /// overwriting it; without --resume or --force such an OUT is refused.
+    #[arg(long)]
+    force: bool,
+    /// Wall-time budget [min] (> 0, at most a week): stop cleanly, checkpoint and write the
+    /// final weights.
     #[arg(long)]
     max_minutes: Option<f64>,
     /// Worker threads (default: all cores).
@@ -96,9 +102,78 @@ pub struct TrainCmd {
     closed_max_fraction: f32,
 }
 
+/// The largest --batch, --threads, --epochs, --warmup-steps and --val-max.
+const MAX_BATCH: usize = 1024;
+const MAX_THREADS: usize = 256;
+const MAX_EPOCHS: usize = 10_000;
+const MAX_STEPS: usize = 10_000_000;
+/// The longest --max-minutes (a week) [min].
+const MAX_MINUTES: f64 = 7.0 * 24.0 * 60.0;
+
 impl TrainCmd {
+    /// Check every option before the dataset is read, naming the option.
+    fn validate(&self) -> Result<()> {
+        let within = |flag: &str, v: usize, lo: usize, hi: usize| -> Result<()> {
+            anyhow::ensure!(
+                (lo..=hi).contains(&v),
+                "{flag} {v}: must be within {lo} … {hi}"
+            );
+            Ok(())
+        };
+        within("--epochs", self.epochs, 1, MAX_EPOCHS)?;
+        within("--batch", self.batch, 1, MAX_BATCH)?;
+        within("--warmup-steps", self.warmup_steps, 0, MAX_STEPS)?;
+        within("--val-max", self.val_max, 0, MAX_STEPS)?;
+        if let Some(n) = self.threads {
+            within("--threads", n, 1, MAX_THREADS)?;
+        }
+        anyhow::ensure!(
+            self.lr.is_finite() && self.lr > 0.0 && self.lr <= 1.0,
+            "--lr {}: must be a finite learning rate within (0, 1]",
+            self.lr
+        );
+        if let Some(m) = self.max_minutes {
+            anyhow::ensure!(
+                m.is_finite() && m > 0.0 && m <= MAX_MINUTES,
+                "--max-minutes {m}: must be a finite budget within (0, {MAX_MINUTES}] min"
+            );
+        }
+        for (flag, v) in [
+            ("--projection-weight", self.projection_weight.unwrap_or(1.0)),
+            ("--off-part-weight", self.off_part_weight),
+            ("--class-weight", self.class_weight),
+        ] {
+            anyhow::ensure!(
+                v.is_finite() && (0.0..=1e6).contains(&v),
+                "{flag} {v}: must be a finite weight within 0 … 1e6"
+            );
+        }
+        Ok(())
+    }
+
+    /// Refuse to start afresh over an earlier run in OUT unless --force (or --resume).
+    fn check_out(&self) -> Result<()> {
+        if self.resume || self.force {
+            return Ok(());
+        }
+        let earlier: Vec<String> = [WEIGHTS_FILE, RECORD_FILE, "checkpoint"]
+            .into_iter()
+            .filter(|f| self.out.join(f).exists())
+            .map(String::from)
+            .collect();
+        anyhow::ensure!(
+            earlier.is_empty(),
+            "--out {} holds an earlier run ({}); --resume continues it, --force overwrites it",
+            self.out.display(),
+            earlier.join(", ")
+        );
+        Ok(())
+    }
+
     /// Run the command.
     pub fn run(self) -> Result<()> {
+        self.validate()?;
+        self.check_out()?;
         let threads = self
             .threads
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
@@ -106,13 +181,18 @@ impl TrainCmd {
             .num_threads(threads)
             .build_global()
             .context("setting up the thread pool")?;
-        let model = match &self.model_config {
+        let model: ModelConfig = match &self.model_config {
             Some(p) => serde_json::from_slice(
                 &std::fs::read(p).with_context(|| format!("reading {}", p.display()))?,
             )
             .with_context(|| format!("parsing {}", p.display()))?,
             None => ModelConfig::default(),
         };
+        if let Some(p) = &self.model_config {
+            model
+                .validate()
+                .with_context(|| format!("--model-config {}", p.display()))?;
+        }
         let opts = TrainOptions {
             data: self.data,
             out: self.out,
@@ -149,7 +229,7 @@ impl TrainCmd {
             progress: true,
         };
         let record = run(&opts)?;
-        println!(
+        outln!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
                 "weights": record.weights,
@@ -159,7 +239,7 @@ impl TrainCmd {
                 "stopped_by_budget": record.stopped_by_budget,
                 "last_epoch": record.epochs.last(),
             }))?
-        );
+        )?;
         Ok(())
     }
 }

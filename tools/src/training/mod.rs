@@ -402,8 +402,7 @@ pub fn train_on(
         weights: weights_path.display().to_string(),
     };
     let rec_path = opts.out.join(RECORD_FILE);
-    std::fs::write(&rec_path, serde_json::to_vec_pretty(&record)?)
-        .with_context(|| format!("writing {}", rec_path.display()))?;
+    flowbot_tools::output::write_atomic(&rec_path, &serde_json::to_vec_pretty(&record)?)?;
     Ok(record)
 }
 
