@@ -181,18 +181,11 @@ impl TrainCmd {
             .num_threads(threads)
             .build_global()
             .context("setting up the thread pool")?;
-        let model: ModelConfig = match &self.model_config {
-            Some(p) => serde_json::from_slice(
-                &std::fs::read(p).with_context(|| format!("reading {}", p.display()))?,
-            )
-            .with_context(|| format!("parsing {}", p.display()))?,
+        // Read, then checked field by field: the errors name the file and the field.
+        let model = match &self.model_config {
+            Some(p) => ModelConfig::from_json_file(p).context("--model-config")?,
             None => ModelConfig::default(),
         };
-        if let Some(p) = &self.model_config {
-            model
-                .validate()
-                .with_context(|| format!("--model-config {}", p.display()))?;
-        }
         let opts = TrainOptions {
             data: self.data,
             out: self.out,
