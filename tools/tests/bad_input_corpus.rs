@@ -12,7 +12,7 @@
 //! expected); the summary line counts each.
 
 use std::collections::BTreeMap;
-use std::io::{BufRead, BufReader};
+use std::io::BufReader;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -31,8 +31,9 @@ enum StdoutMode {
     Capture,
     /// `/dev/full`: every write fails with "no space left on device".
     Full,
-    /// A pipe whose reader closes it after the first line (`| head -1`).
-    CloseAfterFirstLine,
+    /// A pipe whose reader has gone before the command writes (what `| head -1` becomes once
+    /// `head` has its line; closed from the start, so that every run sees it).
+    Closed,
 }
 
 /// One case of the corpus.
@@ -286,8 +287,13 @@ fn run_case(case: &Case, root: &Path, default_scene: &str) -> Outcome {
         .stdin(Stdio::null())
         .stderr(Stdio::piped());
     match case.stdout {
-        StdoutMode::Capture | StdoutMode::CloseAfterFirstLine => {
+        StdoutMode::Capture => {
             cmd.stdout(Stdio::piped());
+        }
+        StdoutMode::Closed => {
+            let (reader, writer) = std::io::pipe().expect("a pipe");
+            drop(reader);
+            cmd.stdout(writer);
         }
         StdoutMode::Full => {
             cmd.stdout(
@@ -300,17 +306,11 @@ fn run_case(case: &Case, root: &Path, default_scene: &str) -> Outcome {
     }
     let start = Instant::now();
     let mut child = cmd.spawn().expect("flowbot starts");
+    // Standard output is read (and dropped) so that a long output never blocks the command.
     let stdout = child.stdout.take();
-    let mode = case.stdout;
     let reader = std::thread::spawn(move || {
-        let Some(out) = stdout else { return };
-        let mut r = BufReader::new(out);
-        if mode == StdoutMode::CloseAfterFirstLine {
-            // `| head -1`: the reader goes away after one line.
-            let mut line = String::new();
-            let _ = r.read_line(&mut line);
-        } else {
-            let _ = std::io::copy(&mut r, &mut std::io::sink());
+        if let Some(out) = stdout {
+            let _ = std::io::copy(&mut BufReader::new(out), &mut std::io::sink());
         }
     });
     let stderr = child.stderr.take().unwrap();
