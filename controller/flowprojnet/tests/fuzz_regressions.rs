@@ -1,5 +1,5 @@
 //! The fuzzers' findings as stable tests: every file of `fuzz/regressions/weights_metadata/` (the
-//! `weights_metadata` target's crashers and the inputs that aborted before issue 28's fixes) must
+//! `weights_metadata` target's crashers and hand-made inputs with oversized or unknown metadata) must
 //! give an error, never a panic or an abort; every seed of `fuzz/seeds/weights_metadata/` named
 //! `tiny*` must still load (so the fuzzer starts from valid files).
 
