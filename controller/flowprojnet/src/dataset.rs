@@ -57,6 +57,9 @@
 //! All float values are finite. [`read_shard`] checks every rule above and names the file, tensor,
 //! sample and point of the first violation; [`write_shard`] checks them before writing and writes
 //! atomically (a temporary file renamed into place), so a shard that exists is complete.
+//!
+//! The file is long (about 1,500 lines, 550 of them tests) because the writer, the reader and
+//! the checks of every rule above share one layout: splitting them would split the format.
 
 use std::collections::BTreeMap;
 use std::fs;
